@@ -1,0 +1,1 @@
+"""Figures (matplotlib). Nothing in the physics or control modules imports this package."""
