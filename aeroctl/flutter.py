@@ -14,10 +14,11 @@ import numpy as np
 import scipy.optimize
 
 from aeroctl._validate import check_positive
+from aeroctl.aero.theodorsen import theodorsen_C
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["FlutterResult", "EigenSweep", "spectral_abscissa", "flutter_speed", "eigen_sweep",
-           "convergence_study", "modal_content"]
+           "convergence_study", "modal_content", "flutter_matrix", "theodorsen_flutter"]
 
 DOF = ("h", "alpha", "beta")
 _BRANCH_NAMES = {"h": "plunge", "alpha": "torsion", "beta": "flap"}
@@ -190,3 +191,43 @@ def convergence_study(model: AeroelasticModel | None = None, orders=range(1, 11)
                 m = base.with_(kind=kind, N=N_ref, M=int(M))
                 out[kind][int(M)] = flutter_speed(m).speed_m_s / ref
     return out
+
+
+def flutter_matrix(model: AeroelasticModel, U: float, omega: float) -> np.ndarray:
+    """Frequency-domain aeroelastic matrix with Theodorsen's exact wake, ``D(U, omega) y = 0``.
+
+    ``D = -omega^2 (M_s + M) + i omega (C_s + U C1_nc) + K_s + U^2 K2_nc
+    + U C(k) f1 (i omega qv + U qd)^T`` with ``k = omega b / U``: the loads of
+    the model (series or exact flap) with the inflow replaced by its exact
+    limit ``lambda_0 = (1 - C(k)) Q``. Units as in :class:`AeroLoads`.
+    """
+    s, L = model.section, model.loads
+    k = omega * s.b / U
+    C1_nc, K2_nc = L.C1 - np.outer(L.f1, L.qv), L.K2 - np.outer(L.f1, L.qd)
+    return (-omega**2 * (s.mass_matrix + L.M) + 1j * omega * (s.damping_matrix + U * C1_nc)
+            + s.stiffness_matrix(model.flap_stiffness) + U**2 * K2_nc
+            + U * theodorsen_C(k) * np.outer(L.f1, 1j * omega * L.qv + U * L.qd))
+
+
+def theodorsen_flutter(model: AeroelasticModel, guess: tuple[float, float] | None = None) -> tuple[float, float]:
+    """Classical flutter solution with Theodorsen's exact ``C(k)``: ``(U_f [m/s], omega_f [rad/s])``.
+
+    Solves ``det D(U, omega) = 0`` for real ``U, omega`` (neutral harmonic
+    motion) by Newton iteration (scipy ``fsolve``), started from the
+    finite-state flutter point unless ``guess`` is given. An independent
+    check of the state-space models: it uses no inflow states at all.
+    """
+    if guess is None:
+        fs = flutter_speed(model)
+        guess = (fs.speed_m_s, fs.frequency_rad_s)
+    scale = abs(np.linalg.det(flutter_matrix(model, guess[0], 0.5 * guess[1])))
+
+    def residual(p):
+        d = np.linalg.det(flutter_matrix(model, p[0], p[1])) / scale
+        return [d.real, d.imag]
+
+    sol, _, ok, msg = scipy.optimize.fsolve(residual, guess, xtol=1e-12, full_output=True)
+    sv = np.linalg.svd(flutter_matrix(model, *sol), compute_uv=False)
+    if ok != 1 or sv[-1] / sv[0] > 1e-8:
+        raise RuntimeError(f"Theodorsen flutter solution did not converge: {msg}")
+    return float(sol[0]), float(sol[1])

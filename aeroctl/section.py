@@ -24,6 +24,7 @@ __all__ = ["TypicalSection"]
 _B = 0.127
 _M_REF = 1.558
 _WING_KG, _AILERON_KG, _BLOCK_KG = 0.62868, 0.18597, 0.47485
+_SPAN_M = 0.52
 _PLUNGE_MASS = _M_REF * (_WING_KG + _AILERON_KG + 2 * _BLOCK_KG) / (_WING_KG + _AILERON_KG)
 
 

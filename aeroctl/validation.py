@@ -13,9 +13,9 @@ import numpy as np
 from aeroctl.aero.loads import deformable_loads, theodorsen_loads
 from aeroctl.aero.peters import finite_state_C
 from aeroctl.aero.theodorsen import theodorsen_C
-from aeroctl.flutter import flutter_speed
+from aeroctl.flutter import flutter_speed, theodorsen_flutter
 from aeroctl.model import AeroelasticModel
-from aeroctl.section import TypicalSection
+from aeroctl.section import _BLOCK_KG, _SPAN_M, TypicalSection
 
 # Reference values printed in Tang, Conner & Dowell (1998).
 PAPER = {
@@ -40,6 +40,8 @@ def validation_record(section: TypicalSection | None = None) -> dict:
         "ratio_peters_N2": flutter_speed(base.with_(N=2)).speed_m_s / ref,
         "ratio_rom_M2": flutter_speed(base.with_(kind="rom", M=2)).speed_m_s / ref,
         "ratio_rom_M4": flutter_speed(base.with_(kind="rom", M=4)).speed_m_s / ref,
+        "theodorsen_exact_flap": theodorsen_flutter(base.with_(flap_loads="exact")),
+        "theodorsen_series_flap": theodorsen_flutter(base),
         "ratio_rom_sc_M2": flutter_speed(base.with_(kind="rom-sc", M=2)).speed_m_s / ref,
     }
     k = np.array([0.05, 0.1, 0.2, 0.5, 1.0])
@@ -51,7 +53,37 @@ def validation_record(section: TypicalSection | None = None) -> dict:
             "M_beta_beta": deformable_loads(s.b, s.a, s.c, n).M[2, 2] / exact.M[2, 2] - 1}
         for n in (10, 40, 160)
     }
+    rec["sensitivity_U_f_m_s"] = _sensitivity(s, base)
     return rec
+
+
+def _sensitivity(s: TypicalSection, base: AeroelasticModel) -> dict:
+    """Flutter speed under modelling choices the paper leaves open (for designs/)."""
+    out = {
+        "as built (paper form, n = 10)": flutter_speed(base).speed_m_s,
+        "exact flap loads (n -> infinity)": flutter_speed(base.with_(flap_loads="exact")).speed_m_s,
+        "n = 40": flutter_speed(base.with_(n=40)).speed_m_s,
+        "no structural damping": flutter_speed(
+            base.with_(section=s.replace(zeta_h=0.0, zeta_alpha=0.0, zeta_beta=0.0))).speed_m_s,
+    }
+    if s == TypicalSection():  # the paper's wing: the alternative reading of its masses
+        blocks = s.m + 2 * _BLOCK_KG / _SPAN_M
+        out["plunging mass = M_r + blocks/span"] = flutter_speed(
+            base.with_(section=s.replace(m_h=blocks))).speed_m_s
+    return out
+
+
+def update_markdown_file(path: str, rec: dict) -> None:
+    """Replace the text between the validation markers of ``path`` with a fresh table."""
+    begin, end = "<!-- validation:begin -->", "<!-- validation:end -->"
+    with open(path) as fh:
+        text = fh.read()
+    if begin not in text or end not in text:
+        raise ValueError(f"{path} has no '{begin}' ... '{end}' markers")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    with open(path, "w") as fh:
+        fh.write(head + begin + "\n" + validation_markdown(rec) + end + tail)
 
 
 def _pct(x, ref):
@@ -73,6 +105,9 @@ def validation_markdown(rec: dict) -> str:
         f"{_pct(fl['speed_m_s'], P['U_f_m_s'])} | {fe['speed_m_s']:.3f} |",
         f"| omega_f [rad/s] | {P['omega_f_rad_s']} | {fl['frequency_rad_s']:.2f} | "
         f"{_pct(fl['frequency_rad_s'], P['omega_f_rad_s'])} | {fe['frequency_rad_s']:.2f} |",
+        f"| U_f, omega_f with Theodorsen's exact C(k) | | {rec['theodorsen_series_flap'][0]:.3f} m/s, "
+        f"{rec['theodorsen_series_flap'][1]:.2f} rad/s | | {rec['theodorsen_exact_flap'][0]:.3f} m/s, "
+        f"{rec['theodorsen_exact_flap'][1]:.2f} rad/s |",
         f"| flutter branch | plunge | {fl['branch']} (h share {fl['modal_content']['h']:.2f}) | | {fe['branch']} |",
         f"| U_f(N=2)/U_f(N=10) | {P['ratio_peters_N2']} | {rec['ratio_peters_N2']:.4f} | "
         f"{rec['ratio_peters_N2'] - P['ratio_peters_N2']:+.4f} | |",
@@ -93,4 +128,8 @@ def validation_markdown(rec: dict) -> str:
     for n, d in rec["flap_loads_vs_exact"].items():
         lines.append(f"| {n} | {100 * d['K2_beta_beta']:+.2f} % | {100 * d['K2_alpha_beta']:+.2f} % | "
                      f"{100 * d['M_beta_beta']:+.3f} % |")
+    lines += ["", "Flutter speed under modelling choices the paper leaves open:", "",
+              "| variant | U_f [m/s] |", "|---|---|"]
+    for name, value in rec["sensitivity_U_f_m_s"].items():
+        lines.append(f"| {name} | {value:.3f} |")
     return "\n".join(lines) + "\n"

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from aeroctl.aero.theodorsen import theodorsen_C
-from aeroctl.flutter import flutter_speed
+from aeroctl.flutter import flutter_matrix, flutter_speed, theodorsen_flutter
 from aeroctl.model import AeroelasticModel
 
 
@@ -77,29 +76,23 @@ def test_hinge_moment_enters_the_flap_equation_only():
     assert np.all(B[:3, :] == 0)
 
 
-def _theodorsen_determinant(model, U, omega):
-    s, L = model.section, model.loads
-    k = omega * s.b / U
-    C1nc, K2nc = L.C1 - np.outer(L.f1, L.qv), L.K2 - np.outer(L.f1, L.qd)
-    return (-omega**2 * (s.mass_matrix + L.M) + 1j * omega * (s.damping_matrix + U * C1nc)
-            + s.stiffness_matrix() + U**2 * K2nc
-            + U * theodorsen_C(k) * np.outer(L.f1, 1j * omega * L.qv + U * L.qd))
-
-
 def test_flutter_agrees_with_theodorsen_exact_C_of_k():
     """Frequency-domain flutter with exact C(k) vs the N = 10 finite-state model (exact flap)."""
     model = AeroelasticModel(flap_loads="exact")
     fs = flutter_speed(model)
-
-    def residual(p):
-        d = np.linalg.det(_theodorsen_determinant(model, p[0], p[1]))
-        return [d.real * 1e6, d.imag * 1e6]
-
-    U, w = scipy.optimize.fsolve(residual, [fs.speed_m_s, fs.frequency_rad_s], xtol=1e-12)
-    sv = np.linalg.svd(_theodorsen_determinant(model, U, w), compute_uv=False)
+    U, w = theodorsen_flutter(model, guess=(0.9 * fs.speed_m_s, 0.95 * fs.frequency_rad_s))
+    sv = np.linalg.svd(flutter_matrix(model, U, w), compute_uv=False)
     assert sv[-1] / sv[0] < 1e-9  # a true neutral (harmonic) solution
     assert fs.speed_m_s == pytest.approx(U, rel=0.01)
     assert fs.frequency_rad_s == pytest.approx(w, rel=0.01)
+
+
+def test_flutter_matrix_singular_at_finite_state_flutter_for_large_N():
+    """With more inflow states the finite-state flutter point approaches the exact one."""
+    exact = theodorsen_flutter(AeroelasticModel(flap_loads="exact"))
+    errs = [abs(flutter_speed(AeroelasticModel(N=N, flap_loads="exact")).speed_m_s / exact[0] - 1)
+            for N in (2, 10)]
+    assert errs[1] < errs[0] and errs[1] < 0.003
 
 
 def test_bad_model_arguments():

@@ -86,6 +86,10 @@ def _convergence(args):
 
 def _validate(args):
     rec = validation_record()
+    if args.update:
+        from aeroctl.validation import update_markdown_file
+        update_markdown_file(args.update, rec)
+        return {"updated": args.update}
     if args.markdown:
         print(validation_markdown(rec), end="")
         return None
@@ -171,6 +175,7 @@ def register(sub):
 
     p = sub.add_parser("validate", help="validation record (paper / ours / exact)")
     p.add_argument("--markdown", action="store_true", help="print the Markdown table")
+    p.add_argument("--update", metavar="FILE", help="rewrite the table between the validation markers of FILE")
     add_output_args(p, figure=False)
     p.set_defaults(func=_validate)
 

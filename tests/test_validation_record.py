@@ -1,0 +1,27 @@
+"""The validation table in designs/model.md is generated, and current."""
+
+import pathlib
+
+import pytest
+
+from aeroctl.validation import validation_markdown, validation_record
+
+DESIGN = pathlib.Path(__file__).resolve().parents[1] / "designs" / "model.md"
+
+
+@pytest.fixture(scope="module")
+def record():
+    return validation_record()
+
+
+def test_design_note_table_is_current(record):
+    text = DESIGN.read_text()
+    table = text.split("<!-- validation:begin -->\n", 1)[1].split("<!-- validation:end -->", 1)[0]
+    assert table == validation_markdown(record), (
+        "designs/model.md is stale: run `aeroctl validate --update designs/model.md`")
+
+
+def test_record_agrees_with_exact_theory(record):
+    fs, exact = record["flutter_peters_N10_exact_flap"], record["theodorsen_exact_flap"]
+    assert fs["speed_m_s"] == pytest.approx(exact[0], rel=0.003)
+    assert fs["frequency_rad_s"] == pytest.approx(exact[1], rel=0.005)
