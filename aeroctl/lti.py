@@ -33,7 +33,7 @@ def to_statespace(model: AeroelasticModel, U: float, gust: bool = False,
     gust : bool
         Add the second input ``gust`` [m/s] (uniform upward gust).
     name : str, optional
-        System name (default ``"<kind>_U<U>"``).
+        System name (default ``"<kind>_U<U>"`` with ``.`` written ``p``, e.g. ``rom_U23p5``).
 
     Returns
     -------
@@ -51,4 +51,4 @@ def to_statespace(model: AeroelasticModel, U: float, gust: bool = False,
     D = np.zeros((6, n_in))
     return control.ss(A, B[:, :n_in], C, D, states=model.state_names,
                       inputs=model.input_names[:n_in], outputs=list(OUTPUTS),
-                      name=name or f"{model.kind.replace('-', '_')}_U{U:g}")
+                      name=name or f"{model.kind.replace('-', '_')}_U{U:g}".replace(".", "p"))

@@ -36,3 +36,8 @@ def test_export_refuses_bad_input():
         to_statespace(AeroelasticModel(), -1.0)
     with pytest.raises(TypeError, match="AeroelasticModel"):
         to_statespace("peters", 10.0)
+
+
+def test_fractional_speed_gives_a_valid_system_name():
+    sys = to_statespace(AeroelasticModel(kind="rom", M=4), 23.5)
+    assert sys.name == "rom_U23p5"
