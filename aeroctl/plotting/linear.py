@@ -62,6 +62,9 @@ def plot_convergence(study, path=None):
         M = np.array(sorted(int(k) for k in data))
         r = np.array([data[k] if k in data else data[str(k)] for k in M])
         ax.plot(M, r, marker=marker, ls="-", lw=0.8, ms=8, label=name)
+        for Mi, ri in zip(M, r):
+            if ri < 0.8:  # off the scale: say where it is
+                ax.annotate(f"{ri:.2f}", (Mi, 0.8), xytext=(4, 6), textcoords="offset points", fontsize=8)
     ax.axhline(1.0, color="k", lw=0.6)
     ax.set_xlabel("M (or N for Peters' model)")
     ax.set_ylabel("U_f / U_f(Peters, N = 10)")
