@@ -177,7 +177,8 @@ def stable_unstable_split(sys: control.StateSpace, margin: float = 0.0):
 def hinf_norm(sys: control.StateSpace, omega=None, n_omega: int = 3000) -> NormCheck:
     """L-infinity norm of ``sys`` by ``control.system_norm`` and by a dense frequency sweep.
 
-    The sweep evaluates the largest singular value on ``omega`` (default a
+    ``control.system_norm`` (slycot ``ab13dd``) is applied to a diagonally
+    balanced realization. The sweep evaluates the largest singular value on ``omega`` (default a
     log grid from 1e-2 to 1e5 rad/s plus all pole frequencies) and refines
     around the best three peaks with a local grid 1000 times finer.
 
@@ -209,6 +210,10 @@ def hinf_norm(sys: control.StateSpace, omega=None, n_omega: int = 3000) -> NormC
         s = _sigma_max(sys, fine)
         if s.max() > peak:
             peak, best = s.max(), fine[np.argmax(s)]
+    if sys.nstates:  # a diagonal similarity (no change of the norm) makes ab13dd far more accurate
+        A_b, T = scipy.linalg.matrix_balance(sys.A, permute=False)
+        t = np.diag(T)
+        sys = control.ss(A_b, sys.B / t[:, None], sys.C * t[None, :], sys.D)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sn = float(control.system_norm(sys, p="inf", tol=1e-8, print_warning=False))

@@ -17,7 +17,7 @@ import numpy as np
 from aeroctl.cli import _linear
 
 _MODULES = [_linear]
-for _name in ("_freeplay", "_control"):
+for _name in ("_freeplay", "_control", "_nmpc"):
     try:  # subcommand families added by later modules
         _MODULES.append(__import__(f"aeroctl.cli.{_name}", fromlist=["register"]))
     except ImportError:

@@ -66,6 +66,8 @@ def _export(args):
 def _rootlocus(args):
     from aeroctl.plotting.linear import plot_eigen_sweep
     model = model_from_args(args)
+    if args.feedback:
+        return _siso_root_locus(args, model)
     fl = flutter_speed(model)
     U = np.linspace(args.U_start, args.U_end, args.points)
     sweep = eigen_sweep(model, U, progress=True)
@@ -74,6 +76,22 @@ def _rootlocus(args):
                          title=f"{model.kind} (N={model.N}, M={model.M}): eigenvalues vs U")
     return {"flutter_speed_m_s": fl.speed_m_s, "flutter_frequency_rad_s": fl.frequency_rad_s,
             "branches": sweep.labels, "figure": args.output}
+
+
+def _siso_root_locus(args, model):
+    """Root locus of a proportional loop ``hinge_moment = -k * signal`` at one speed."""
+    if args.U is None:
+        raise ValueError("--feedback needs --U (the airspeed of the loop) [m/s]")
+    if args.k_max <= 0:
+        raise ValueError(f"--k-max must be > 0, got {args.k_max}")
+    gains = np.linspace(0.0, args.k_max, 400)
+    if args.output:
+        from aeroctl.plotting.control import plot_root_locus
+        plot_root_locus(model, args.U, args.feedback, gains, args.output)
+    G = to_statespace(model, args.U)[args.feedback, "hinge_moment"]
+    stable = [bool(np.all(np.linalg.eigvals(G.A - k * G.B @ G.C).real < 0)) for k in gains]
+    return {"U_m_s": args.U, "signal": args.feedback, "k_max": args.k_max,
+            "stable_fraction_of_gains": float(np.mean(stable)), "figure": args.output}
 
 
 def _convergence(args):
@@ -165,6 +183,10 @@ def register(sub):
     p.add_argument("--U-start", type=positive_float, default=1.0)
     p.add_argument("--U-end", type=positive_float, default=40.0)
     p.add_argument("--points", type=int, default=400)
+    p.add_argument("--feedback", choices=("h", "alpha", "beta"), default=None,
+                   help="instead: SISO root locus of hinge_moment = -k * SIGNAL at --U")
+    p.add_argument("--U", type=positive_float, default=None, help="airspeed of the SISO loop [m/s]")
+    p.add_argument("--k-max", type=float, default=50.0, help="largest gain of the SISO locus")
     add_output_args(p)
     p.set_defaults(func=_rootlocus)
 

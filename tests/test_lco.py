@@ -1,0 +1,151 @@
+"""Limit-cycle metrics, regime classification and the paper's sequence of regimes."""
+
+import concurrent.futures
+import math
+
+import numpy as np
+import pytest
+
+from aeroctl.flutter import flutter_speed
+from aeroctl.freeplay import FreeplayResponse
+from aeroctl.lco import analyze, bifurcation, cycle_rms, poincare_crossings, regime_boundaries, sweep
+from aeroctl.model import AeroelasticModel
+
+B = 0.127
+
+
+@pytest.fixture(scope="module")
+def rom4():
+    return AeroelasticModel(kind="rom", M=4)
+
+
+@pytest.fixture(scope="module")
+def U_f(rom4):
+    return flutter_speed(rom4).speed_m_s
+
+
+def synthetic(t, beta, beta_dot):
+    """A response whose states are h = alpha = beta / 10 (enough for the metrics)."""
+    x = np.zeros((6, len(t)))
+    x[0], x[1], x[2] = 0.1 * beta, 0.1 * beta, beta
+    x[3], x[4], x[5] = 0.1 * beta_dot, 0.1 * beta_dot, beta_dot
+    return FreeplayResponse(t=t, x=x, u=0 * t, w=0 * t, freeplay_moment=0 * t,
+                            state_names=["h", "alpha", "beta", "h_dot", "alpha_dot", "beta_dot"])
+
+
+# -- metrics on known signals --------------------------------------------------
+def test_poincare_crossings_of_a_sine():
+    w = 2 * np.pi * 3.0
+    t = np.arange(0, 2.0, 0.01)
+    cr = poincare_crossings(t, np.sin(w * t + 0.3), w * np.cos(w * t + 0.3))
+    expected = (2 * np.pi * np.arange(1, 7) - 0.3) / w
+    assert np.allclose(cr, expected, atol=1e-7)
+
+
+def test_cycle_rms_of_a_sine():
+    w = 2 * np.pi * 2.0
+    t = np.arange(0, 3.0, 0.005)
+    rms, mean = cycle_rms(t, 2 * np.sin(w * t) + 0.5, 2 * w * np.cos(w * t), 0.1, 2.1)
+    assert rms == pytest.approx(math.sqrt(2 + 0.25), rel=1e-7)
+    assert mean == pytest.approx(0.5, abs=1e-7)
+
+
+def test_regimes_of_synthetic_signals():
+    t = np.arange(0, 40, 0.005)
+    w, d = 2 * np.pi * 4, 0.03
+    dec = synthetic(t, d * np.exp(-0.5 * t) * np.sin(w * t), d * np.exp(-0.5 * t) * (w * np.cos(w * t)))
+    assert analyze(dec, d).regime == "decay"
+    grow = synthetic(t, d * np.exp(0.1 * t) * np.sin(w * t), d * np.exp(0.1 * t) * w * np.cos(w * t))
+    assert analyze(grow, d).regime == "divergent"
+    p1 = synthetic(t, d * np.sin(w * t), d * w * np.cos(w * t))
+    m1 = analyze(p1, d)
+    assert (m1.regime, m1.period_k) == ("lco", 1)
+    assert m1.frequency_hz == pytest.approx(4.0, rel=1e-6)
+    assert m1.rms["beta"] == pytest.approx(d / math.sqrt(2), rel=1e-6)
+    sig = np.sin(w * t) + 0.1 * np.cos(w * t / 2)  # period doubling: two different cycles alternate
+    dsig = w * np.cos(w * t) - 0.05 * w * np.sin(w * t / 2)
+    m2 = analyze(synthetic(t, d * sig, d * dsig), d)
+    assert (m2.regime, m2.period_k) == ("lco", 2)
+    qp = np.sin(w * t) + 0.3 * np.sin(w * t / math.sqrt(5))
+    dqp = w * np.cos(w * t) + 0.3 * w / math.sqrt(5) * np.cos(w * t / math.sqrt(5))
+    assert analyze(synthetic(t, d * qp, d * dqp), d).regime == "nonperiodic"
+
+
+def test_analyze_rejects_bad_delta():
+    t = np.arange(0, 1, 0.01)
+    with pytest.raises(ValueError):
+        analyze(synthetic(t, 0 * t, 0 * t), 0.0)
+
+
+# -- the paper's sequence of regimes -------------------------------------------
+def test_paper_regime_sequence(rom4, U_f):
+    """Flap released from the gap edge, path-following up in U (paper "Nonlinear Analysis")."""
+    ratios = [0.12, 0.30, 0.40, 0.60, 0.80, 0.98, 1.03]
+    br = sweep(rom4, 2.12, ratios, U_f=U_f, t_transient=20.0, t_record=10.0)
+    reg = dict(zip(br.U_ratio, br.regimes))
+    met = dict(zip(br.U_ratio, br.metrics))
+    amp = {r: m.normalised(math.radians(2.12), B) for r, m in met.items()}
+    assert reg[0.12] == "decay"
+    assert reg[0.30] == reg[0.40] == "lco"  # low-frequency LCO, amplitude growing with U
+    for dof in ("alpha", "beta", "h"):
+        assert amp[0.40][dof] > amp[0.30][dof]
+    assert reg[0.60] == reg[0.80] == "lco"  # high-frequency LCO after the jump
+    assert met[0.60].frequency_hz > 1.5 * met[0.40].frequency_hz
+    assert amp[0.60]["h"] < 0.5 * amp[0.40]["h"]  # sharp drop in plunge
+    assert amp[0.60]["beta"] > amp[0.40]["beta"]  # higher flap amplitude ...
+    assert amp[0.80]["beta"] == pytest.approx(amp[0.60]["beta"], rel=0.1)  # ... nearly constant
+    assert reg[0.98] != "divergent" and reg[1.03] == "divergent"  # within ~2 % of linear flutter
+
+
+def test_sweep_amplitudes_scale_with_the_gap(rom4, U_f):
+    """Normalised amplitudes of two gaps coincide (exact homogeneity of the law)."""
+    a, b = (sweep(rom4, g, [0.3, 0.7], U_f=U_f, t_transient=5.0, t_record=5.0) for g in (1.15, 2.12))
+    for dof in ("alpha", "beta", "h"):
+        assert np.allclose(a.normalised(B)[dof], b.normalised(B)[dof], rtol=1e-6)
+    assert a.regimes == b.regimes
+
+
+def test_bifurcation_uses_the_given_executor(rom4, U_f):
+    class Counting(concurrent.futures.ThreadPoolExecutor):
+        submitted = 0
+
+        def submit(self, *args, **kwargs):
+            Counting.submitted += 1
+            return super().submit(*args, **kwargs)
+
+    with Counting(max_workers=2) as ex:
+        branches = bifurcation(rom4, [2.12], [0.3, 0.6], executor=ex, U_f=U_f,
+                               t_transient=4.0, t_record=4.0)
+    assert Counting.submitted == 2
+    assert [(b.gap_deg, b.direction) for b in branches] == [(2.12, "up"), (2.12, "down")]
+    assert list(branches[1].U_ratio) == [0.6, 0.3]
+    bounds = regime_boundaries(branches[0])
+    assert set(bounds) == {"lco_onset", "jump", "divergence"}
+
+
+def test_sweep_rejects_bad_input(rom4):
+    with pytest.raises(ValueError):
+        sweep(rom4, -1.0, [0.3])
+    with pytest.raises(ValueError):
+        sweep(rom4, 2.12, [0.3], direction="sideways")
+    with pytest.raises(ValueError):
+        sweep(rom4, 2.12, [-0.3])
+    with pytest.raises(ValueError):
+        bifurcation(rom4, [], [0.3])
+
+
+@pytest.mark.slow
+def test_regime_boundaries_near_the_paper(rom4, U_f):
+    """Paper: LCO onset 0.18 U_f, jump 0.53-0.55 U_f, divergence within 2 % of U_f.
+
+    Tolerances are honest, not tuned: see designs/freeplay.md for where and
+    why this implementation's boundaries differ.
+    """
+    ratios = np.round(np.arange(0.1, 1.1001, 0.02), 4)
+    up = sweep(rom4, 2.12, ratios, U_f=U_f)
+    down = sweep(rom4, 2.12, ratios, direction="down", U_f=U_f)
+    bu, bd = regime_boundaries(up), regime_boundaries(down)
+    assert bu["lco_onset"] == pytest.approx(0.18, abs=0.1)
+    assert bd["lco_onset"] == pytest.approx(0.18, abs=0.05)
+    assert bu["jump"] == pytest.approx(0.54, abs=0.1)
+    assert bu["divergence"] == pytest.approx(1.0, abs=0.03)
