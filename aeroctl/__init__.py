@@ -16,6 +16,8 @@ from aeroctl.flutter import (
     modal_content,
     spectral_abscissa,
 )
+from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, FreeplayResponse, edge_initial_state
+from aeroctl.lco import LcoMetrics, SweepBranch, analyze, bifurcation, regime_boundaries, sweep
 from aeroctl.lti import to_statespace
 from aeroctl.model import MODEL_KINDS, AeroelasticModel
 from aeroctl.section import TypicalSection
@@ -27,5 +29,6 @@ __all__ = [
     "PetersInflow", "finite_state_C", "peters_inflow", "flap_functions", "theodorsen_C",
     "EigenSweep", "FlutterResult", "convergence_study", "eigen_sweep", "flutter_speed",
     "modal_content", "spectral_abscissa", "to_statespace", "MODEL_KINDS", "AeroelasticModel",
-    "TypicalSection",
+    "TypicalSection", "FreeplayHinge", "FreeplayPlant", "FreeplayResponse", "edge_initial_state",
+    "LcoMetrics", "SweepBranch", "analyze", "bifurcation", "regime_boundaries", "sweep",
 ]

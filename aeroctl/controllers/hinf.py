@@ -2,18 +2,39 @@
 
 Generalized plant (all signals scaled to "one unit is the design size")::
 
-    w = (gust / g_ref, n_h, n_alpha, n_beta)        exogenous
-    z = (h / h_ref, alpha / alpha_ref, beta / beta_ref, u / u_max)
+    w = (gust / g_ref, d_u / d_ref, n_h, n_alpha, n_beta)           exogenous
+    z = (h / h_ref, alpha / alpha_ref, beta / beta_ref,
+         h_dot / h_dot_ref, alpha_dot / alpha_dot_ref, beta_dot / beta_dot_ref,
+         u / u_max)
     y = (h, alpha, beta) + diag(sigma_h, sigma_alpha, sigma_beta) n
+    hinge moment on the plant = u + input_noise * d_u
 
 The gust enters the downwash like a plunge velocity (the model's ``gust``
-input). The controller is computed with slycot's ``sb10ad`` (the routine
-behind ``control.hinfsyn``): first the optimal gamma by bisection, then
-suboptimal controllers at ``gamma = factor * gamma_opt`` for increasing
-factors until the closed-loop norm from a dense frequency sweep and from
+input). ``d_u`` is a disturbance that enters exactly like the control
+(hinge-moment noise); together with the rate weights it makes the central
+H-infinity controller behave like a loop-transfer-recovered LQG: it keeps
+a stable controller with moderate bandwidth instead of one that carries a
+model of the unstable plant at the design speed (the earlier design, with
+only ``h, alpha, beta, u`` in ``z`` and no ``d_u``, was itself unstable
+with a pole at +380 1/s and lost stability below 7.3 m/s).
+
+Conditioning. The Peters state matrix has entries of order 2.5e7. The
+plant is first diagonally rescaled (:func:`~aeroctl.controllers._base.balanced`)
+and then put in block-diagonal modal form (``control.modal_form``, slycot
+``mb03rd``, bounded transformation condition). On the merely balanced
+realization ``sb10ad`` returned controllers whose true closed-loop norm was
+above the gamma they were computed for, its gamma_opt estimate was 4 %
+off, and ``ab13dd`` (``control.system_norm``) read 0.13 % below a direct
+evaluation at the peak frequency; on the modal realization all three
+problems disappear (norms agree to 1e-10).
+
+The controller is computed with slycot's ``sb10ad`` (the routine behind
+``control.hinfsyn``): first the optimal gamma by bisection on job-4 feasibility, then suboptimal
+controllers at ``gamma = factor * gamma_opt`` for increasing factors until
+the closed-loop norm from a dense frequency sweep and from
 ``control.system_norm`` agree with each other and do not exceed that
-gamma. Near the optimum the gamma the solver reports can be far below the
-true closed-loop norm, which is why both numbers are reported.
+gamma, and (optionally) the fixed controller keeps the full-model closed
+loop stable over a band of airspeeds (coarse pole sweep).
 """
 
 from __future__ import annotations
@@ -29,16 +50,27 @@ from aeroctl.controllers._base import MEASURED, FlapController, balanced
 from aeroctl.model import AeroelasticModel
 from aeroctl.reduction import hinf_norm
 
-__all__ = ["HINF_DEFAULTS", "BACKOFF_FACTORS", "generalized_plant", "hinf_controller", "design_hinf"]
+__all__ = ["HINF_DEFAULTS", "HINF_DESIGN_RATIO", "HINF_STABLE_BAND", "BACKOFF_FACTORS", "generalized_plant",
+           "hinf_controller", "optimal_gamma", "design_hinf", "speed_band_abscissa"]
 
 _DEG = math.pi / 180
-#: Default scalings: gust [m/s], outputs [m, rad], hinge moment [N m/m], sensor noise [m, rad].
-HINF_DEFAULTS = {"gust": 1.0, "h_ref": 0.01, "alpha_ref": 1 * _DEG, "beta_ref": 2 * _DEG, "u_max": 0.1,
-                 "noise_h": 1e-4, "noise_alpha": 0.05 * _DEG, "noise_beta": 0.05 * _DEG}
+#: Default scalings: gust [m/s], Bryson maxima of the structural states [m, rad, m/s, rad/s], hinge
+#: moment [N m/m], hinge-moment input disturbance [N m/m], sensor noise [m, rad]. The state maxima are
+#: those of the default LQR (``aeroctl.controllers.lqr.LQR_DEFAULTS``); see designs/control.md.
+HINF_DEFAULTS = {"gust": 1.0, "h_ref": 0.00457, "alpha_ref": 0.0168, "beta_ref": 0.00332,
+                 "h_dot_ref": 1.99, "alpha_dot_ref": 0.875, "beta_dot_ref": 0.0859, "u_max": 0.1,
+                 "input_noise": 0.1, "noise_h": 1e-4, "noise_alpha": 0.05 * _DEG, "noise_beta": 0.05 * _DEG}
+#: Recommended design speed as a multiple of the open-loop flutter speed [-] (see designs/control.md).
+HINF_DESIGN_RATIO = 1.3
+#: Default airspeed band the accepted controller must stabilize: (U_min [m/s], multiple of U_f [-]).
+HINF_STABLE_BAND = (1.0, 1.2)
 #: Multiples of the optimal gamma tried in turn.
 BACKOFF_FACTORS = (1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0, 5.0)
-W_NAMES = ["gust_n", "n_h", "n_alpha", "n_beta"]
-Z_NAMES = ["z_h", "z_alpha", "z_beta", "z_u"]
+W_NAMES = ["gust_n", "hinge_noise_n", "n_h", "n_alpha", "n_beta"]
+Z_NAMES = ["z_h", "z_alpha", "z_beta", "z_h_dot", "z_alpha_dot", "z_beta_dot", "z_u"]
+_REFS = ("h_ref", "alpha_ref", "beta_ref", "h_dot_ref", "alpha_dot_ref", "beta_dot_ref")
+#: Largest condition number accepted for the modal transformation (else the balanced realization is used).
+_MODAL_COND_MAX = 1e8
 
 
 def _weights(given):
@@ -50,7 +82,8 @@ def _weights(given):
     return w
 
 
-def generalized_plant(model: AeroelasticModel, U: float, weights: dict | None = None) -> control.StateSpace:
+def generalized_plant(model: AeroelasticModel, U: float, weights: dict | None = None,
+                      modal: bool = True) -> control.StateSpace:
     """Generalized plant ``P`` at ``U`` [m/s] for ``control.hinfsyn`` (last 3 outputs y, last input u).
 
     Parameters
@@ -61,13 +94,17 @@ def generalized_plant(model: AeroelasticModel, U: float, weights: dict | None = 
         Design airspeed [m/s].
     weights : dict, optional
         Overrides of :data:`HINF_DEFAULTS`.
+    modal : bool
+        Put the (balanced) plant in block-diagonal modal form
+        (``control.modal_form``); False keeps the diagonally balanced
+        realization. The transfer function is the same.
 
     Returns
     -------
     control.StateSpace
-        Inputs ``gust_n, n_h, n_alpha, n_beta, hinge_moment``; outputs
-        ``z_h, z_alpha, z_beta, z_u, h, alpha, beta``. States are the
-        model's, diagonally rescaled (:func:`~aeroctl.controllers._base.balanced`).
+        Inputs ``gust_n, hinge_noise_n, n_h, n_alpha, n_beta, hinge_moment``;
+        outputs ``z_h, z_alpha, z_beta, z_h_dot, z_alpha_dot, z_beta_dot,
+        z_u, h, alpha, beta``.
     """
     if not isinstance(model, AeroelasticModel):
         raise TypeError(f"model must be an AeroelasticModel, got {type(model).__name__}")
@@ -75,19 +112,75 @@ def generalized_plant(model: AeroelasticModel, U: float, weights: dict | None = 
     A, B = model.state_matrices(check_positive("U", U))
     A_b, B_b, t = balanced(A, B)
     n = A.shape[0]
-    C3 = np.zeros((3, n))
-    C3[:, :3] = np.eye(3)
-    C3 = C3 * t[None, :]
-    Bw = np.hstack([B_b[:, 1:2] * w["gust"], np.zeros((n, 3))])
+    S = np.zeros((6, n))
+    S[:, :6] = np.eye(6)
+    S = S * t[None, :]  # structural states (h, alpha, beta and rates) of the balanced state
+    C3 = S[:3]
     Bu = B_b[:, :1]
-    Cz = np.vstack([C3 / np.array([[w["h_ref"]], [w["alpha_ref"]], [w["beta_ref"]]]), np.zeros((1, n))])
-    Dzu = np.array([[0.0], [0.0], [0.0], [1 / w["u_max"]]])
-    Dyw = np.hstack([np.zeros((3, 1)), np.diag([w["noise_h"], w["noise_alpha"], w["noise_beta"]])])
+    Bw = np.hstack([B_b[:, 1:2] * w["gust"], Bu * w["input_noise"], np.zeros((n, 3))])
+    Cz = np.vstack([S / np.array([[w[k]] for k in _REFS]), np.zeros((1, n))])
+    Dzu = np.vstack([np.zeros((6, 1)), [[1 / w["u_max"]]]])
+    Dyw = np.hstack([np.zeros((3, 2)), np.diag([w["noise_h"], w["noise_alpha"], w["noise_beta"]])])
     Bp = np.hstack([Bw, Bu])
     Cp = np.vstack([Cz, C3])
-    Dp = np.block([[np.zeros((4, 4)), Dzu], [Dyw, np.zeros((3, 1))]])
-    return control.ss(A_b, Bp, Cp, Dp, inputs=W_NAMES + ["hinge_moment"], outputs=Z_NAMES + list(MEASURED),
+    Dp = np.block([[np.zeros((7, 5)), Dzu], [Dyw, np.zeros((3, 1))]])
+    P = control.ss(A_b, Bp, Cp, Dp)
+    if modal:
+        try:
+            Pm, T = control.modal_form(P)
+            if np.linalg.cond(T) < _MODAL_COND_MAX:
+                P = Pm
+        except Exception:  # noqa: BLE001 - keep the balanced realization
+            pass
+    return control.ss(P.A, P.B, P.C, P.D, inputs=W_NAMES + ["hinge_moment"], outputs=Z_NAMES + list(MEASURED),
                       name="generalized_plant")
+
+
+def _sb10ad(P, gamma, nmeas, ncon):
+    n, m, p = P.nstates, P.ninputs, P.noutputs
+    return sb10ad(n, m, p, ncon, nmeas, gamma, P.A, P.B, P.C, P.D, job=4)
+
+
+def _feasible(P, gamma, nmeas, ncon):
+    try:
+        _sb10ad(P, gamma, nmeas, ncon)
+        return True
+    except Exception:  # noqa: BLE001 - slycot raises for "no stabilizing controller at this gamma"
+        return False
+
+
+def optimal_gamma(P: control.StateSpace, nmeas: int = 3, ncon: int = 1, rtol: float = 1e-4,
+                  gamma_max: float = 1e8) -> float:
+    """Smallest gamma at which slycot ``sb10ad`` (job 4) finds a stabilizing controller, by bisection.
+
+    The same search as ``sb10ad`` job 3, but in log gamma and with a
+    bracket found by doubling from 1, so it takes a few dozen 5 ms solves
+    instead of seconds. It is the solver's notion of feasibility: near this
+    value the true closed-loop norm can exceed the gamma asked for (see
+    :func:`design_hinf`).
+
+    Raises
+    ------
+    ValueError
+        If no gamma up to ``gamma_max`` is feasible.
+    """
+    hi = 1.0
+    if _feasible(P, hi, nmeas, ncon):
+        lo = hi / 2
+        while _feasible(P, lo, nmeas, ncon):
+            hi, lo = lo, lo / 2
+            if lo < 1e-12:
+                return hi
+    else:
+        lo = hi
+        while not _feasible(P, hi, nmeas, ncon):
+            lo, hi = hi, hi * 2
+            if hi > gamma_max:
+                raise ValueError(f"H-infinity synthesis: no stabilizing controller for gamma <= {gamma_max:g}")
+    while hi / lo > 1 + rtol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if _feasible(P, mid, nmeas, ncon) else (mid, hi)
+    return hi
 
 
 def hinf_controller(P: control.StateSpace, gamma: float | None = None, nmeas: int = 3, ncon: int = 1):
@@ -98,8 +191,8 @@ def hinf_controller(P: control.StateSpace, gamma: float | None = None, nmeas: in
     P : control.StateSpace
         Generalized plant, measurements and controls last.
     gamma : float, optional
-        Suboptimal level; None: the optimal gamma by slycot's bisection
-        (what ``control.hinfsyn`` does).
+        Suboptimal level; None: the optimal gamma by bisection
+        (:func:`optimal_gamma`).
     nmeas, ncon : int
         Number of measurements and controls.
 
@@ -108,12 +201,12 @@ def hinf_controller(P: control.StateSpace, gamma: float | None = None, nmeas: in
     (control.StateSpace, float)
         Controller and the gamma the solver reports.
     """
-    n, m, p = P.nstates, P.ninputs, P.noutputs
-    job, g0 = (3, 1e6) if gamma is None else (4, check_positive("gamma", gamma))
+    g0 = optimal_gamma(P, nmeas, ncon) if gamma is None else check_positive("gamma", gamma)
     try:
-        out = sb10ad(n, m, p, ncon, nmeas, g0, P.A, P.B, P.C, P.D, job=job)
-    except Exception as exc:
-        raise ValueError(f"H-infinity synthesis failed at gamma={g0:g}: {exc}".splitlines()[0]) from None
+        out = _sb10ad(P, g0, nmeas, ncon)
+    except Exception as exc:  # noqa: BLE001
+        msg = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ValueError(f"H-infinity synthesis failed at gamma={g0:g}: {msg}") from None
     gam, Ak, Bk, Ck, Dk = out[:5]
     return control.ss(Ak, Bk, Ck, Dk), float(gam)
 
@@ -124,14 +217,41 @@ def _closed_loop_norm(P, K, nmeas=3, ncon=1):
     return CL, stable, hinf_norm(CL)
 
 
+def _cl_matrix(A, Bu, Cy, K):
+    return np.block([[A + Bu @ K.D @ Cy, Bu @ K.C], [K.B @ Cy, K.A]])
+
+
+def speed_band_abscissa(model: AeroelasticModel, K: control.StateSpace, U_lo: float, U_hi: float,
+                        dU: float = 0.1) -> tuple[float, float]:
+    """Worst closed-loop spectral abscissa [1/s] of ``u = K (h, alpha, beta)`` on ``model`` over a speed grid.
+
+    Returns
+    -------
+    (float, float)
+        The largest real part of the closed-loop poles over
+        ``U_lo, U_lo + dU, ..., U_hi`` [m/s] and the speed where it occurs.
+    """
+    A0, A1, A2, B0, _ = model._poly
+    n = A0.shape[0]
+    Cy = np.zeros((3, n))
+    Cy[:, :3] = np.eye(3)
+    worst, at = -np.inf, float("nan")
+    for U in np.linspace(U_lo, U_hi, int(math.ceil((U_hi - U_lo) / dU)) + 1):
+        a = float(np.max(np.linalg.eigvals(_cl_matrix(A0 + U * A1 + U * U * A2, B0[:, :1], Cy, K)).real))
+        if a > worst:
+            worst, at = a, float(U)
+    return worst, at
+
+
 def design_hinf(model: AeroelasticModel, U: float, weights: dict | None = None,
-                factors=BACKOFF_FACTORS, rtol: float = 1e-3) -> FlapController:
+                factors=BACKOFF_FACTORS, rtol: float = 1e-3, stable_band="default",
+                band_step: float = 0.1) -> FlapController:
     """H-infinity flap controller at ``U`` [m/s] with gamma backed off until the norms agree.
 
     Parameters
     ----------
     model : AeroelasticModel
-        Design model.
+        Design model (also the plant of the speed-band check).
     U : float
         Design airspeed [m/s].
     weights : dict, optional
@@ -140,14 +260,27 @@ def design_hinf(model: AeroelasticModel, U: float, weights: dict | None = None,
         Multiples of the optimal gamma tried in order (each > 1).
     rtol : float
         Relative tolerance of the agreement test [-].
+    stable_band : (float, float), "default" or None
+        Airspeeds ``(U_lo, U_hi)`` [m/s] over which a candidate must also keep
+        the closed loop stable (poles on a ``band_step`` grid); "default":
+        1 m/s to 1.2 U_f of ``model`` (:data:`HINF_STABLE_BAND`); None: no
+        check. If no verified candidate passes, the first verified one is
+        returned with ``info["meets_stable_band"] = False``.
+    band_step : float
+        Step of the speed-band check [m/s] (a screening grid; the claimed
+        range is established afterwards with
+        :func:`aeroctl.closedloop.stable_ranges`).
 
     Returns
     -------
     FlapController
-        ``kind="hinf"``; ``info`` holds ``gamma_opt`` (slycot's estimate of
-        the optimum), ``gamma_reported`` (the level the accepted controller
+        ``kind="hinf"``; ``info`` holds ``gamma_opt`` (the solver's optimum,
+        :func:`optimal_gamma`), ``gamma_reported`` (the level the accepted controller
         was computed for), ``gamma_achieved`` (dense-sweep closed-loop
-        norm), ``gamma_system_norm`` (``control.system_norm``) and ``backoff``.
+        norm), ``gamma_system_norm`` (``control.system_norm``),
+        ``backoff``, ``omega_peak_rad_s``, ``stable_band_m_s``,
+        ``band_abscissa_1_s`` (worst pole real part on the band),
+        ``meets_stable_band`` and ``tried`` (factor, achieved norm or error).
 
     Raises
     ------
@@ -155,24 +288,51 @@ def design_hinf(model: AeroelasticModel, U: float, weights: dict | None = None,
         If no factor gives a stabilizing controller whose norms agree.
     """
     U = check_positive("U", U)
+    for f in factors:
+        if not f > 1:
+            raise ValueError(f"back-off factors must be > 1, got {f}")
+    band = None
+    if isinstance(stable_band, str):
+        if stable_band != "default":
+            raise ValueError(f"stable_band must be (U_lo, U_hi), 'default' or None, got {stable_band!r}")
+        from aeroctl.flutter import flutter_speed
+        band = (HINF_STABLE_BAND[0], HINF_STABLE_BAND[1] * flutter_speed(model).speed_m_s)
+    elif stable_band is not None:
+        band = tuple(check_positive("stable_band", float(v)) for v in stable_band)
+        if len(band) != 2 or band[1] <= band[0]:
+            raise ValueError(f"stable_band must be (U_lo, U_hi) with U_hi > U_lo, got {stable_band}")
+    band_step = check_positive("band_step", band_step)
     P = generalized_plant(model, U, weights)
     _, gamma_opt = hinf_controller(P)
-    tried = []
+    tried, first = [], None
     for f in factors:
-        if f <= 1:
-            raise ValueError(f"back-off factors must be > 1, got {f}")
         try:
             K, gam = hinf_controller(P, f * gamma_opt)
         except ValueError as exc:
-            tried.append((f, str(exc)))
+            tried.append([f, str(exc)])
             continue
         _, stable, norm = _closed_loop_norm(P, K)
-        tried.append((f, norm.sweep))
+        tried.append([f, norm.sweep])
         ok = stable and norm.sweep <= gam * (1 + rtol) and abs(norm.system_norm - norm.sweep) <= rtol * norm.sweep
-        if ok:
-            sys = control.ss(K.A, K.B, K.C, K.D, inputs=list(MEASURED), outputs=["hinge_moment"], name="hinf")
-            info = {"weights": _weights(weights), "gamma_opt": gamma_opt, "gamma_reported": gam,
-                    "gamma_achieved": norm.sweep, "gamma_system_norm": norm.system_norm, "backoff": f,
-                    "omega_peak_rad_s": norm.omega_peak_rad_s}
-            return FlapController(sys=sys, kind="hinf", design_speed_m_s=U, model=model, info=info)
-    raise ValueError(f"no H-infinity controller with verified norm at U={U}: tried {tried}")
+        if not ok:
+            continue
+        info = {"weights": _weights(weights), "gamma_opt": gamma_opt, "gamma_reported": gam,
+                "gamma_achieved": norm.sweep, "gamma_system_norm": norm.system_norm, "backoff": f,
+                "omega_peak_rad_s": norm.omega_peak_rad_s, "stable_band_m_s": list(band) if band else None,
+                "band_abscissa_1_s": None, "meets_stable_band": None}
+        cand = (K, info)
+        if band is None:
+            first = cand
+            break
+        worst, at = speed_band_abscissa(model, K, band[0], band[1], band_step)
+        info.update(band_abscissa_1_s=worst, band_worst_speed_m_s=at, meets_stable_band=bool(worst < 0))
+        first = first or cand
+        if worst < 0:
+            first = cand
+            break
+    if first is None:
+        raise ValueError(f"no H-infinity controller with verified norm at U={U}: tried {tried}")
+    K, info = first
+    info["tried"] = tried
+    sys = control.ss(K.A, K.B, K.C, K.D, inputs=list(MEASURED), outputs=["hinge_moment"], name="hinf")
+    return FlapController(sys=sys, kind="hinf", design_speed_m_s=U, model=model, info=info)
