@@ -6,6 +6,7 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")
 
+from aeroctl.flutter import flutter_speed  # noqa: E402
 from aeroctl.model import AeroelasticModel  # noqa: E402
 from aeroctl.section import TypicalSection  # noqa: E402
 
@@ -18,3 +19,14 @@ def wing():
 @pytest.fixture(scope="session")
 def peters10():
     return AeroelasticModel()
+
+
+@pytest.fixture(scope="session")
+def rom4():
+    return AeroelasticModel(kind="rom", M=4)
+
+
+@pytest.fixture(scope="session")
+def U_f(rom4):
+    """Linear flutter speed of the ROM M = 4 [m/s]."""
+    return flutter_speed(rom4).speed_m_s

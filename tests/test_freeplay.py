@@ -8,7 +8,6 @@ import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
-from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state, expm
 from aeroctl.lti import to_statespace
 from aeroctl.model import AeroelasticModel
@@ -16,14 +15,6 @@ from aeroctl.model import AeroelasticModel
 GAP = FreeplayHinge.from_deg(2.12)
 
 
-@pytest.fixture(scope="module")
-def rom4():
-    return AeroelasticModel(kind="rom", M=4)
-
-
-@pytest.fixture(scope="module")
-def U_f(rom4):
-    return flutter_speed(rom4).speed_m_s
 
 
 def reference(plant, x0, t_eval, u=0.0, w=0.0, rtol=1e-12):

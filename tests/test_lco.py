@@ -6,22 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayResponse
 from aeroctl.lco import analyze, bifurcation, cycle_rms, poincare_crossings, regime_boundaries, sweep
-from aeroctl.model import AeroelasticModel
 
 B = 0.127
 
 
-@pytest.fixture(scope="module")
-def rom4():
-    return AeroelasticModel(kind="rom", M=4)
-
-
-@pytest.fixture(scope="module")
-def U_f(rom4):
-    return flutter_speed(rom4).speed_m_s
 
 
 def synthetic(t, beta, beta_dot):
