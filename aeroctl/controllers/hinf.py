@@ -56,10 +56,12 @@ __all__ = ["HINF_DEFAULTS", "HINF_DESIGN_RATIO", "HINF_STABLE_BAND", "BACKOFF_FA
 _DEG = math.pi / 180
 #: Default scalings: gust [m/s], Bryson maxima of the structural states [m, rad, m/s, rad/s], hinge
 #: moment [N m/m], hinge-moment input disturbance [N m/m], sensor noise [m, rad]. The state maxima are
-#: those of the default LQR (``aeroctl.controllers.lqr.LQR_DEFAULTS``); see designs/control.md.
+#: those of the default LQR (``aeroctl.controllers.lqr.LQR_DEFAULTS``). The sensor-noise levels are a
+#: design knob (4x the LQG's 0.1 mm / 0.05 deg): they set the observer bandwidth and so the hinge-moment
+#: demand; 1x gives 0.13 N m/m after a 1 deg pitch, 6x loses low-speed stability. See designs/control.md.
 HINF_DEFAULTS = {"gust": 1.0, "h_ref": 0.00457, "alpha_ref": 0.0168, "beta_ref": 0.00332,
                  "h_dot_ref": 1.99, "alpha_dot_ref": 0.875, "beta_dot_ref": 0.0859, "u_max": 0.1,
-                 "input_noise": 0.1, "noise_h": 1e-4, "noise_alpha": 0.05 * _DEG, "noise_beta": 0.05 * _DEG}
+                 "input_noise": 0.1, "noise_h": 4e-4, "noise_alpha": 0.2 * _DEG, "noise_beta": 0.2 * _DEG}
 #: Recommended design speed as a multiple of the open-loop flutter speed [-] (see designs/control.md).
 HINF_DESIGN_RATIO = 1.3
 #: Default airspeed band the accepted controller must stabilize: (U_min [m/s], multiple of U_f [-]).
