@@ -76,3 +76,16 @@ def test_bad_arguments_one_line_exit_2(argv, tmp_path, monkeypatch):
     assert p.returncode == 2
     assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
     assert p.stdout == ""
+
+
+@pytest.mark.slow
+def test_paper_command_writes_every_figure(capsys, tmp_path):
+    code, out, _ = run(capsys, "paper", "--quick", "-o", str(tmp_path))
+    assert code == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    expected = {"validation.md", "results.json", "fig3_convergence.png", "fig4_rom_M4.png",
+                "fig5_models.png", "fig6.png", "fig7.png", "fig8.png", "fig9_amplitudes.png"}
+    assert expected <= names
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["flutter"]["speed_m_s"] == pytest.approx(23.81, rel=0.02)
+    assert {b["gap_deg"] for b in data["nonlinear"]["fig9_boundaries"]} == {1.15, 1.83, 2.12}

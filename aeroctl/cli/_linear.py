@@ -140,7 +140,17 @@ def _paper(args):
     from aeroctl.cli import _to_jsonable
     with open(os.path.join(out, "results.json"), "w") as fh:
         json.dump(_to_jsonable(summary), fh, indent=2)
-    return summary
+    if args.json:
+        return summary
+    short = {"output_dir": out, "files": sorted(os.listdir(out)),
+             "table1_frequencies_hz": [round(v, 3) for v in rec["frequencies_hz"].values()],
+             "flutter_speed_m_s": round(rec["flutter_peters_N10"]["speed_m_s"], 3),
+             "flutter_frequency_rad_s": round(rec["flutter_peters_N10"]["frequency_rad_s"], 2),
+             "ratio_N2_over_N10": round(rec["ratio_peters_N2"], 4)}
+    if extra and "fig9_boundaries" in extra:
+        short["freeplay_boundaries_U_over_U_f"] = [
+            {k: (round(v, 3) if isinstance(v, float) else v) for k, v in b.items()} for b in extra["fig9_boundaries"]]
+    return short
 
 
 def _paper_nonlinear(args, out):
