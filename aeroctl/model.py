@@ -28,6 +28,7 @@ states are shifted by ``E^-1 g w_g`` so the system stays proper).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -158,7 +159,6 @@ class AeroelasticModel:
 
     def with_(self, **changes) -> "AeroelasticModel":
         """A copy with some settings changed (e.g. ``flap_stiffness=0``)."""
-        import dataclasses
         return dataclasses.replace(self, **changes)
 
     # -- matrices ----------------------------------------------------------

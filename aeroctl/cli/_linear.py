@@ -24,7 +24,10 @@ from aeroctl.validation import validation_markdown, validation_record
 
 
 def _modes(args):
-    return {"frequencies_hz": TypicalSection().frequencies_hz()}
+    wing = TypicalSection()
+    return {"frequencies_hz": wing.frequencies_hz(), "dominant_dof": wing.mode_labels(),
+            "damping_ratios": [{"h": wing.zeta_h, "alpha": wing.zeta_alpha, "beta": wing.zeta_beta}[d]
+                               for d in wing.mode_labels()]}
 
 
 def _flutter(args):
