@@ -38,6 +38,43 @@ IB, IBD = 2, 5  # indices of beta and beta_dot in the state vector
 BELOW, INSIDE, ABOVE = 0, 1, 2
 _MAX_SWITCHES = 10_000  # per call of the propagator: guards against chattering
 _BATCH = 64  # sub-steps propagated at once between crossing checks
+_MODAL_COND = 1e3  # largest cond(V) of a region's eigenvectors for the modal event-driven run
+_EPS = float(np.finfo(float).eps)
+
+
+class _Modal:
+    """One region in modal form, ``Z_r = V diag(lam) V^-1`` (complex), for the event-driven run.
+
+    ``scan_rows`` (m, 2 + n_guards) gives, from modal coordinates, ``beta``,
+    ``beta_dot`` and the guard functions ``g = s (beta - edge)`` of the
+    region's exits (the constant ``1`` of the augmented state is a mode with
+    eigenvalue 0, so the offset is part of the sum). ``guard_rows[i]``
+    (3, m) gives ``g_i`` and its first two time derivatives; ``to[r']`` is
+    ``V_r'^-1 V_r``.
+    """
+
+    def __init__(self, lam, V, Vi, guards):
+        n = V.shape[0] - 3
+        self.lam, self.V, self.VT, self.Vi = lam, V, V.T.copy(), Vi
+        self.rho = float(np.abs(lam).max())
+        self.guards = guards  # ((edge, s, next_region), ...)
+        self.n_guards = len(guards)
+        g_rows = [s * (V[IB] - edge * V[n + 2]) for edge, s, _ in guards]
+        self.scan_rows = np.array([V[IB], V[IBD]] + g_rows).T.copy()
+        self.guard_rows = [np.array([g, g * lam, g * lam ** 2]) for g in g_rows]
+        self.to: dict = {}
+        self._scans: dict = {}
+
+    def scan(self, h: float) -> np.ndarray:
+        """``exp(lam j h)`` for ``j = 0.._BATCH`` (rows), cached per ``h``."""
+        G = self._scans.get(h)
+        if G is None:
+            G = self._scans[h] = np.exp(np.outer(np.arange(_BATCH + 1) * h, self.lam))
+        return G
+
+    def outputs(self, tau: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Augmented states ``Re V (exp(lam tau_i) * c_i)``; ``c`` one row per time or shared."""
+        return ((np.exp(tau[:, None] * self.lam) * c) @ self.VT).real
 
 
 @dataclass(frozen=True)
@@ -245,6 +282,7 @@ class FreeplayPlant:
             max_substep = min(1e-3, 2 * math.pi / max(w, 1.0) / 64)
         self.max_substep = check_positive("max_substep", max_substep)
         self._cache: dict = {}
+        self._modal = self._modal_forms()
 
     # -- matrices ----------------------------------------------------------
     def _augmented(self, k: float, m: float) -> np.ndarray:
@@ -281,6 +319,34 @@ class FreeplayPlant:
             term = (Zb @ term) * (tau / k)
             acc += term
         return acc * sc
+
+    def _modal_forms(self):
+        """Eigen-decompositions ``Z_r = V diag(lam) V^-1`` of the three regions, or None.
+
+        Used by the event-driven run when every region's eigenvector matrix
+        (from the balanced ``Z_r``) is well conditioned, ``cond(V) <=
+        _MODAL_COND``, with a residual at rounding: true of the ROMs, whose
+        cond(V) is 5-40, so ``expm(Z_r tau) y = V (exp(lam tau) * (V^-1 y))``
+        loses at most that factor over rounding. The full Peters model
+        (cond(V) ~ 1e5) and a defective ``Z_r`` (singular ``A_r``: a Jordan
+        block at 0) keep the Taylor-series / expm path.
+        """
+        forms = []
+        for r, (Zb, (sc, _)) in enumerate(self._bal):
+            try:
+                lam, Vb = np.linalg.eig(Zb)
+            except np.linalg.LinAlgError:
+                return None
+            Vb = Vb / np.linalg.norm(Vb, axis=0)
+            if not np.all(np.isfinite(Vb)) or np.linalg.cond(Vb) > _MODAL_COND:
+                return None
+            if np.abs(Zb @ Vb - Vb * lam).max() > 1e-12 * max(self._bnorm):
+                return None
+            V = Vb * sc[:, None]  # Z = D Zb D^-1 with D = diag(sc)
+            forms.append(_Modal(lam, V, np.linalg.inv(Vb) / sc[None, :], self._guards(r)))
+        for f in forms:
+            f.to = {nxt: forms[nxt].Vi @ f.V for _, _, nxt in f.guards}
+        return forms
 
     def _E(self, r: int, h: float) -> np.ndarray:
         key = (r, h)
@@ -493,6 +559,8 @@ class FreeplayPlant:
         fewer rows if ``|beta|`` exceeded ``bound``. ``record`` collects
         ``(region, duration)`` of the segments.
         """
+        if self._modal is not None and record is None:
+            return self._event_run_modal(y, r, dt_out, count, h, bound)
         out = np.empty((count, self.n + 3))
         t_now, k, n_sw, fresh = 0.0, 0, 0, False  # k outputs done; next output at (k+1) dt_out
         while k < count:
@@ -523,6 +591,85 @@ class FreeplayPlant:
                 r = hit[2]
                 n_sw += t_now + span <= count * dt_out  # switches after the last output do not count
             t_now, y, fresh = t_now + span, y_end, hit is not None
+        return out, r, n_sw
+
+    def _event_run_modal(self, y, r, dt_out, count, h, bound):
+        """:meth:`_event_run` in modal coordinates ``c = V_r^-1 y`` (well-conditioned models).
+
+        Within region r the exact flow is ``y(tau) = V_r (exp(lam_r tau) * c)``.
+        A scan of ``_BATCH`` sub-steps is one product of the cached
+        ``exp(lam_r j h)`` with ``c`` and the rows giving ``beta``,
+        ``beta_dot`` and the guard functions ``s (beta - edge)``; at any
+        ``tau`` a guard and its first two derivatives are short sums of
+        exponentials (the Newton iteration); a switch maps ``c`` to the next
+        region's coordinates with ``V_r'^-1 V_r``. The outputs are not formed
+        in the loop: each batch records ``(t_start, r, c)`` and the outputs
+        of all batches are evaluated at the end in one product per region.
+        The detection rules (suspect sub-steps, Hermite bracketing, graze
+        confirmation) are those of the general path.
+        """
+        md = self._modal
+        starts, regions, coords, k_done, switches = [], [], [], [], []
+        t_end = count * dt_out
+        t_now, k, fresh, stop = 0.0, 0, False, False
+        lo, hi = self.hinge.delta_lo, self.hinge.delta_hi
+        # |beta| > bound, for a bound outside the gap, in terms of the guard column: never inside,
+        # guard > bound - hi above, guard > bound + lo below
+        far = (bound + lo, np.inf, bound - hi) if bound >= max(abs(lo), abs(hi)) else None
+        c = md[r].Vi @ y
+        # the initial sample from y itself (not through V V^-1): a start at rest on an edge must
+        # see beta_dot = 0 exactly, as the general path does
+        row0 = [y[IB], y[IBD]] + [s * (y[IB] - edge) for edge, s, _ in md[r].guards]
+        mr, G = md[r], md[r].scan(h)
+        while k < count:
+            bd = (G @ (c[:, None] * mr.scan_rows)).real  # beta, beta_dot, guards at j h, j = 0.._BATCH
+            if row0 is not None:
+                bd[0], row0 = row0, None
+            j = None if self._linear else _suspect(bd, mr.n_guards, h)
+            hit = None
+            if j is None:
+                span, c_end = _BATCH * h, c * G[_BATCH]
+            else:
+                ca = c * G[j]
+                hit = _exit_modal(mr, ca, bd[j:j + 2].tolist(), h, fresh and j == 0)
+                span, c_end = ((j + 1) * h, c * G[j + 1]) if hit is None else (j * h + hit[0], None)
+            # (max: a root within rounding of a sub-step's start may be accepted a hair before it)
+            k_new = max(k, min(count, int(math.floor((t_now + span) / dt_out * (1 + 1e-14)))))
+            starts.append(t_now)
+            regions.append(r)
+            coords.append(c)
+            k_done.append(k_new)
+            beyond = (not np.abs(bd[:, 0]).max() <= bound) if far is None else (
+                far[r] < np.inf and not bd[:, 2].max() <= far[r])
+            if beyond and k_new > k:  # rare (divergence): check this batch's outputs now
+                rows = mr.outputs(np.arange(k + 1, k_new + 1) * dt_out - t_now, c)
+                stop = not np.all(np.abs(rows[:, IB]) <= bound)
+            k = k_new
+            if stop:
+                break
+            if hit is not None:
+                if t_now + span <= t_end:  # switches after the last output do not count
+                    switches.append(t_now + span)
+                c = mr.to[hit[1]] @ (ca * np.exp(mr.lam * hit[0]))
+                r = hit[1]
+                mr, G = md[r], md[r].scan(h)
+            else:
+                c = c_end
+            t_now, fresh = t_now + span, hit is not None
+        # outputs: output i (1-based) lies in the batch b with k_done[b-1] < i <= k_done[b]
+        ks = np.asarray(k_done)
+        owner = np.repeat(np.arange(len(ks)), np.diff(ks, prepend=0))
+        out = np.empty((k, self.n + 3))
+        tau = np.arange(1, k + 1) * dt_out - np.asarray(starts)[owner]
+        C, R = np.asarray(coords), np.asarray(regions)[owner]
+        for reg in set(regions):
+            sel = R == reg
+            out[sel] = md[reg].outputs(tau[sel], C[owner[sel]])
+        n_sw = len(switches)
+        big = np.flatnonzero(~(np.abs(out[:, IB]) <= bound))
+        if big.size:  # stop at the first output beyond the bound, count the switches before its batch
+            out = out[:big[0] + 1]
+            n_sw = int(np.searchsorted(switches, starts[owner[big[0]]], side="right"))
         return out, r, n_sw
 
     def _first_suspect(self, r, y0, Y, h):
@@ -655,6 +802,115 @@ def _hermite_first_root(g0, d0, g1, d1):
                 s = new
             return s, end
     return None
+
+
+def _suspect(bd, n_guards, h):
+    """First sub-step j (from sample j to j+1) that may hold a crossing, or None.
+
+    The rule of :meth:`FreeplayPlant._first_suspect` on a whole scan ``bd``
+    (columns ``beta, beta_dot, guards``; a guard is >= 0 inside the region):
+    the end lies outside the region, or ``beta_dot`` changes sign within
+    ``reach = (|beta_dot_j| + |beta_dot_j+1|) h`` of an edge.
+    """
+    dist = bd[:, 2] if n_guards == 1 else np.minimum(bd[:, 2], bd[:, 3])
+    out = dist[1:] < 0
+    first = int(out.argmax())
+    if not out[first]:
+        first = len(out)
+    bdot = bd[:, 1]
+    for j in (bdot[:first] * bdot[1:first + 1] <= 0).nonzero()[0].tolist():
+        reach = (abs(bdot[j]) + abs(bdot[j + 1])) * h
+        if min(dist[j], dist[j + 1]) < reach:
+            return j
+    return first if first < len(out) else None
+
+
+def _exit_modal(mr, ca, ends, h, fresh):
+    """First exit from region ``mr`` within a sub-step that starts at modal state ``ca``.
+
+    ``ends`` are the scan rows (``beta, beta_dot, guards``) at both ends of
+    the sub-step. Same rules as :meth:`FreeplayPlant._exit` /
+    :meth:`FreeplayPlant._crossing`, on the exact modal guard function.
+    Returns ``(tau, next_region)`` or None.
+    """
+    best = None
+    (_, bd0, *gs0), (_, bd1, *gs1) = ends
+    for i, (_, s, nxt) in enumerate(mr.guards):
+        g0, d0, g1, d1 = gs0[i], s * bd0, gs1[i], s * bd1
+        on_surface = fresh or (g0 <= 0 and d0 >= 0)
+        g0 = 0.0 if on_surface else max(g0, 0.0)
+        if min(g0, g1) > h * (abs(d0) + abs(d1)) + abs(g1 - g0):
+            continue
+        root = _cubic_bracket(g0, h * d0, g1, h * d1)
+        if root is None:
+            continue
+        s_root, s_end = root
+        W = mr.guard_rows[i] * ca  # g, g', g'' at tau: Re(W @ exp(lam tau))
+        top = h
+        if g1 >= 0:  # grazing contact predicted by the cubic: confirm on the exact solution
+            top = s_end * h
+            if (W[0] @ np.exp(mr.lam * top)).real >= 0:
+                continue
+        tau = _locate_modal(W, mr.lam, mr.rho, top, s_root * h, h)
+        if best is None or tau < best[0]:
+            best = (tau, nxt)
+    return best
+
+
+def _cubic_bracket(g0, d0, g1, d1):
+    """:func:`_hermite_first_root` with a fast path for a cubic monotone on (0, 1).
+
+    Then the root exists iff ``g1 < 0`` and is refined by three Newton steps
+    on the cubic from the secant guess (the cubic's own accuracy, ~(omega
+    h)^4, is plenty: the exact Newton iteration takes over).
+    """
+    c = -3 * g0 - 2 * d0 + 3 * g1 - d1
+    d = 2 * g0 + d0 - 2 * g1 + d1
+    if _stationary_points(d0, c, d):
+        return _hermite_first_root(g0, d0, g1, d1)
+    if g1 >= 0:
+        return None
+    s = g0 / (g0 - g1)
+    for _ in range(3):
+        slope = d0 + s * (2 * c + 3 * s * d)
+        if slope == 0:
+            break
+        new = s - (g0 + s * (d0 + s * (c + s * d))) / slope
+        if not 0.0 < new < 1.0:
+            break
+        s = new
+    return s, 1.0
+
+
+def _locate_modal(W, lam, rho, hi, tau, h):
+    """Root in ``[0, hi]`` of ``g(tau) = Re(W[0] @ exp(lam tau))``, ``g(0) >= 0 > g(hi)``.
+
+    Safeguarded Newton iteration with the exact derivatives (rows 1, 2 of
+    ``W``). A step is accepted once its own predicted error ``|g''|
+    delta^2 / (2 |g'|)`` is below ``eps / rho`` (the state then moves by
+    less than rounding), so the crossing time is exact to rounding.
+    """
+    lo = 0.0
+    tau = tau if lo < tau <= hi else 0.5 * (lo + hi)
+    tol = 2 * _EPS / rho
+    for _ in range(100):
+        val, der, curv = (W @ np.exp(lam * tau)).real.tolist()
+        if val < 0:
+            hi = tau
+        else:
+            lo = tau
+        new = math.inf
+        if der != 0:
+            delta = -val / der
+            new = tau + delta
+            if abs(curv / der) * delta * delta <= tol and lo - abs(delta) <= new <= hi + abs(delta):
+                return new
+        if not lo < new < hi:
+            new = 0.5 * (lo + hi)
+        if hi - lo <= 4 * _EPS * h:
+            return tau
+        tau = new
+    return tau
 
 
 def _stationary_points(b, c, d):

@@ -7,7 +7,9 @@ half. The reference integrates the same right-hand side
 (:meth:`FreeplayPlant.rhs`) with ``solve_ivp``; its tolerance is the loosest
 of a ladder whose LCO RMS amplitudes agree with the exact scheme's to 0.1 %
 on a calibration speed set, and is reported. Both run in one process, one
-core, in the same invocation.
+core, in the same invocation. Besides the sweep times (integration, plant
+set-up and LCO analysis, as a user runs it) the integrator-only times are
+reported.
 
 Usage: ``python benchmarks/bench_freeplay.py [--quick]``.
 """
@@ -50,19 +52,29 @@ def ivp_run(plant, x0, t_sim, dt, method, rtol):
                             state_names=plant.model.state_names, diverged=not sol.success)
 
 
-def run_sweep(model, U_f, ratios, t_sim, dt, runner):
-    """Path-following sweep of all gaps; returns metrics per (gap, ratio) and the time."""
+def run_sweep(model, U_f, ratios, t_sim, dt, runner, parts=None):
+    """Path-following sweep of all gaps; returns metrics per (gap, ratio) and the time.
+
+    ``parts`` (a dict), if given, receives the time spent in the integrator alone
+    (``"integrate"``) and in the plant set-up (``"plant"``); the rest is the LCO analysis.
+    """
     out, t0 = {}, time.perf_counter()
+    t_int = t_plant = 0.0
     for gap in GAPS:
         hinge = FreeplayHinge.from_deg(gap)
         x_edge = edge_initial_state(model, hinge)
         x0 = x_edge
         for r in ratios:
+            t1 = time.perf_counter()
             plant = FreeplayPlant(model, r * U_f, hinge)
+            t2 = time.perf_counter()
             res = runner(plant, x0, t_sim, dt)
+            t_plant, t_int = t_plant + t2 - t1, t_int + time.perf_counter() - t2
             met = analyze(res, hinge.half_width, 0.5 * t_sim)
             out[(gap, r)] = met
             x0 = x_edge if met.regime in ("decay", "divergent") else res.final_state
+    if parts is not None:
+        parts.update(integrate=t_int, plant=t_plant)
     return out, time.perf_counter() - t0
 
 
@@ -92,7 +104,8 @@ def main(argv=None):
     model = AeroelasticModel(kind="rom", M=4)
     U_f = flutter_speed(model).speed_m_s
     ratios = list(np.round(np.linspace(0.2, 0.98, n_speeds), 4))
-    exact, t_exact = run_sweep(model, U_f, ratios, t_sim, dt, exact_run)
+    p_exact, p_ref = {}, {}
+    exact, t_exact = run_sweep(model, U_f, ratios, t_sim, dt, exact_run, p_exact)
     # calibrate the reference tolerance on a few speeds (path-following, one gap)
     calib = [ratios[i] for i in np.linspace(0, len(ratios) - 1, 5).astype(int)]
     chosen = None
@@ -105,13 +118,16 @@ def main(argv=None):
             break
     chosen = chosen or 1e-8
     ref, t_ref = run_sweep(model, U_f, ratios, t_sim, dt,
-                           lambda pl, x, ts, d: ivp_run(pl, x, ts, d, args.method, chosen))
+                           lambda pl, x, ts, d: ivp_run(pl, x, ts, d, args.method, chosen), p_ref)
     print(json.dumps({
         "sweep": {"gaps_deg": list(GAPS), "speeds_per_gap": n_speeds, "t_sim_per_speed_s": t_sim,
                   "U_ratio_range": [ratios[0], ratios[-1]], "model": "rom M=4", "dt_out_s": dt},
         "exact_switching_s": t_exact,
         "solve_ivp_s": t_ref, "solve_ivp_method": args.method, "solve_ivp_rtol": chosen,
         "speedup": t_ref / t_exact,
+        "exact_integrate_s": p_exact["integrate"], "solve_ivp_integrate_s": p_ref["integrate"],
+        "integrator_speedup": p_ref["integrate"] / p_exact["integrate"],
+        "plant_setup_s": p_exact["plant"], "lco_analysis_s": t_exact - p_exact["integrate"] - p_exact["plant"],
         "max_rel_rms_difference": rms_error(exact, ref),
         "regime_agreement": float(np.mean([exact[k].regime == ref[k].regime for k in exact])),
         "target_speedup": 20.0, "meets_target": t_ref / t_exact >= 20.0,
