@@ -2,6 +2,13 @@ import os
 
 import matplotlib
 import pytest
+from hypothesis import settings
+
+# CI runs the property tests with a fixed example database seed (reproducible
+# landings); locally they explore new examples on every run.
+settings.register_profile("ci", derandomize=True, deadline=None)
+settings.register_profile("dev", deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")
