@@ -25,11 +25,12 @@ def _reduce(args):
 def _design(args):
     from aeroctl.closedloop import peak_hinge_moment, stable_ranges
     from aeroctl.controllers import design_freeplay_robust, design_hinf, design_lqg, design_lqr, robust_first_loss
+    from aeroctl.controllers.hinf import HINF_DESIGN_RATIO
     from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
 
     model = model_from_args(args)
     Uf = flutter_speed(model).speed_m_s
-    U = args.U if args.U is not None else (1.3 if args.method == "hinf" else LQR_DESIGN_RATIO) * Uf
+    U = args.U if args.U is not None else (HINF_DESIGN_RATIO if args.method == "hinf" else LQR_DESIGN_RATIO) * Uf
     kwargs = {}
     if args.u_max is not None:
         kwargs = {"weights": {"u_max": args.u_max}}
@@ -98,7 +99,7 @@ def register(subparsers):
     p = subparsers.add_parser("design", help="design an LQR, LQG or H-infinity flap controller")
     p.add_argument("method", choices=("lqr", "lqg", "hinf"))
     p.add_argument("--U", type=positive_float, default=None,
-                   help="design airspeed [m/s] (default 1.4 U_f for lqr/lqg, 1.3 U_f for hinf)")
+                   help="design airspeed [m/s] (default 1.344 U_f for lqr/lqg, 1.3 U_f for hinf)")
     p.add_argument("--U-observer", type=positive_float, default=None, help="LQG observer airspeed [m/s] (default U_f)")
     p.add_argument("--u-max", type=positive_float, default=None, help="hinge-moment weight scale [N m/m]")
     p.add_argument("--freeplay-robust", action="store_true",
