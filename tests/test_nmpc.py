@@ -47,3 +47,16 @@ def test_nmpc_bad_input():
     ctl = FreeplayNMPC(ROM, 10.0, HINGE, horizon=5)
     with pytest.raises(ValueError, match="shape"):
         ctl(np.zeros(3))
+
+
+def test_nmpc_with_a_closed_gap_has_no_overflow_and_respects_a_tight_limit():
+    """delta = 0 (linear spring): the smoothed dead zone must not overflow; 1 deg pitch at 1.35 U_f."""
+    linear = FreeplayHinge(0.0, 0.0)
+    U = 1.35 * flutter_speed(AeroelasticModel()).speed_m_s
+    ctl = FreeplayNMPC(ROM, U, linear, dt=0.005, horizon=60, hinge_limit=0.08)
+    x0 = np.zeros(len(ROM.state_names))
+    x0[1] = np.radians(1.0)
+    run = simulate_nmpc(ctl, FreeplayPlant(ROM, U, linear), x0, t_end=3.0)
+    assert np.all(np.isfinite(run.x))
+    assert np.abs(run.u).max() <= 0.08 + 1e-12
+    assert np.abs(run.x[-1, :3]).max() < 1e-6

@@ -111,8 +111,11 @@ class FreeplayNMPC:
         P, _, _ = control.dare(Ad1, Bd1, Q + 1e-9 * np.eye(n), R)
         K_beta, lo, hi, eps = self.model.section.K_beta, self.hinge.delta_lo, self.hinge.delta_hi, self._eps
 
+        def softplus(z):  # log(1 + e^z) without overflow
+            return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
+
         def m_fp(beta):  # smoothed Eq. (2)
-            return K_beta * eps * (ca.log1p(ca.exp((beta - hi) / eps)) - ca.log1p(ca.exp((lo - beta) / eps)))
+            return K_beta * eps * (softplus((beta - hi) / eps) - softplus((lo - beta) / eps))
 
         X = ca.SX.sym("X", n, H + 1)
         Uc = ca.SX.sym("U", 1, H)
