@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from aeroctl.closedloop import closed_loop_poles, stable_ranges
-from aeroctl.controllers.hinf import (HINF_DESIGN_RATIO, design_hinf, generalized_plant, hinf_controller,
-                                      optimal_gamma, speed_band_abscissa)
+from aeroctl.controllers.hinf import (
+    HINF_DESIGN_RATIO,
+    design_hinf,
+    generalized_plant,
+    hinf_controller,
+    optimal_gamma,
+    speed_band_abscissa,
+)
 from aeroctl.model import AeroelasticModel
 
 MODEL = AeroelasticModel()
