@@ -81,21 +81,16 @@ def poincare_crossings(t, value, rate, level: float = 0.0) -> np.ndarray:
     """
     t, v, d = (np.asarray(a, dtype=float) for a in (t, value, rate))
     g = v - level
-    idx = np.flatnonzero((g[:-1] < 0) & (g[1:] >= 0))
-    out = np.empty(idx.size)
-    for n, i in enumerate(idx):
-        h = t[i + 1] - t[i]
-        a, b, g1, d1 = g[i], d[i] * h, g[i + 1], d[i + 1] * h
-        c, e = -3 * a - 2 * b + 3 * g1 - d1, 2 * a + b - 2 * g1 + d1
-        lo, hi = 0.0, 1.0
-        for _ in range(60):  # bisection on [lo, hi] where p(lo) < 0 <= p(hi)
-            s = 0.5 * (lo + hi)
-            if a + s * (b + s * (c + s * e)) < 0:
-                lo = s
-            else:
-                hi = s
-        out[n] = t[i] + 0.5 * (lo + hi) * h
-    return out
+    i = np.flatnonzero((g[:-1] < 0) & (g[1:] >= 0))
+    h = t[i + 1] - t[i]
+    a, b, g1, d1 = g[i], d[i] * h, g[i + 1], d[i + 1] * h
+    c, e = -3 * a - 2 * b + 3 * g1 - d1, 2 * a + b - 2 * g1 + d1
+    lo, hi = np.zeros(i.size), np.ones(i.size)
+    for _ in range(60):  # bisection on [lo, hi] where p(lo) < 0 <= p(hi), all crossings at once
+        s = 0.5 * (lo + hi)
+        below = a + s * (b + s * (c + s * e)) < 0
+        lo, hi = np.where(below, s, lo), np.where(below, hi, s)
+    return t[i] + 0.5 * (lo + hi) * h
 
 
 def _hermite(t, v, d, tq):
@@ -142,15 +137,22 @@ def _cycle_features(t, x, crossings):
 def _cycle_amplitude(t, v, d, crossings):
     """Peak-to-peak of a signal in each cycle; extrema refined on the Hermite interpolant."""
     idx = np.searchsorted(t, crossings)
-    amp = np.empty(len(crossings) - 1)
-    for n, (i, j) in enumerate(zip(idx[:-1], idx[1:])):
-        seg = v[i:j]
-        if seg.size < 2:
-            amp[n] = np.nan
-            continue
-        lo, hi = i + int(np.argmin(seg)), i + int(np.argmax(seg))
-        ext = [_hermite(t, v, d, np.linspace(t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)], 17)) for k in (lo, hi)]
-        amp[n] = ext[1].max() - ext[0].min()
+    n = len(crossings) - 1
+    amp = np.full(n, np.nan)
+    ext_idx = np.zeros((n, 2), dtype=int)
+    ok = np.zeros(n, dtype=bool)
+    for m, (i, j) in enumerate(zip(idx[:-1], idx[1:])):
+        if j - i >= 2:
+            seg = v[i:j]
+            ext_idx[m] = (i + int(np.argmin(seg)), i + int(np.argmax(seg)))
+            ok[m] = True
+    if ok.any():  # one batched Hermite evaluation on 17 points around every extremum
+        k = ext_idx[ok]
+        left, right = t[np.maximum(k - 1, 0)], t[np.minimum(k + 1, len(t) - 1)]
+        s = np.linspace(0.0, 1.0, 17)
+        tq = left[..., None] + (right - left)[..., None] * s
+        vals = _hermite(t, v, d, tq.ravel()).reshape(tq.shape)
+        amp[ok] = vals[:, 1].max(axis=1) - vals[:, 0].min(axis=1)
     return amp
 
 
