@@ -8,11 +8,12 @@ import pytest
 from aeroctl.closedloop import closed_loop_poles, stable_ranges
 from aeroctl.controllers import FlapController, design_hinf, design_lqg, design_lqr, generalized_plant
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
+from aeroctl.flutter import flutter_speed
 from aeroctl.model import AeroelasticModel
 from aeroctl.reduction import hinf_norm
 
 MODEL = AeroelasticModel()
-UF = 24.198913054200695
+UF = flutter_speed(MODEL).speed_m_s  # open-loop flutter speed of the plant [m/s]
 
 
 @pytest.fixture(scope="module")

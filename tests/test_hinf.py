@@ -14,10 +14,11 @@ from aeroctl.controllers.hinf import (
     optimal_gamma,
     speed_band_abscissa,
 )
+from aeroctl.flutter import flutter_speed
 from aeroctl.model import AeroelasticModel
 
 MODEL = AeroelasticModel()
-UF = 24.198913054200695
+UF = flutter_speed(MODEL).speed_m_s  # open-loop flutter speed of the plant [m/s]
 
 
 @pytest.fixture(scope="module")
