@@ -66,6 +66,10 @@ BAD = [
     ["inflow", "--k", "-1"],
     ["flutter", "--n", "1"],
     ["flutter", "--model", "vlm"],
+    ["convergence", "--max-order", "0"],
+    ["rootlocus", "--points", "1"],
+    ["rootlocus", "--U-start", "30", "--U-end", "10"],
+    ["rootlocus", "--feedback", "alpha"],
 ]
 
 

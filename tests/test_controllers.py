@@ -7,6 +7,7 @@ import pytest
 
 from aeroctl.closedloop import closed_loop_poles, stable_ranges
 from aeroctl.controllers import FlapController, design_hinf, design_lqg, design_lqr, generalized_plant
+from aeroctl.controllers.hinf import HINF_DESIGN_RATIO
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
 from aeroctl.flutter import flutter_speed
 from aeroctl.model import AeroelasticModel
@@ -23,7 +24,7 @@ def lqr():
 
 @pytest.fixture(scope="module")
 def hinf():
-    return design_hinf(MODEL, 1.3 * UF)
+    return design_hinf(MODEL, HINF_DESIGN_RATIO * UF)
 
 
 def _max_re(ctrl, U, model=MODEL):

@@ -71,6 +71,10 @@ def _rootlocus(args):
     model = model_from_args(args)
     if args.feedback:
         return _siso_root_locus(args, model)
+    if args.points < 2:
+        raise ValueError(f"--points must be >= 2, got {args.points}")
+    if args.U_end <= args.U_start:
+        raise ValueError(f"--U-end {args.U_end} must exceed --U-start {args.U_start}")
     fl = flutter_speed(model)
     U = np.linspace(args.U_start, args.U_end, args.points)
     sweep = eigen_sweep(model, U, progress=True)
@@ -99,6 +103,8 @@ def _siso_root_locus(args, model):
 
 def _convergence(args):
     from aeroctl.plotting.linear import plot_convergence
+    if not 1 <= args.max_order <= 40:
+        raise ValueError(f"--max-order must be in [1, 40], got {args.max_order}")
     study = convergence_study(orders=range(1, args.max_order + 1))
     if args.output:
         plot_convergence(study, args.output)
