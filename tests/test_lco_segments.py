@@ -13,6 +13,12 @@ GAP = FreeplayHinge.from_deg(2.12)
 PRELOADED = FreeplayHinge(-0.5 * GAP.half_width, 1.5 * GAP.half_width)
 
 
+def sequence(plant, orbit, tau):
+    """The flight's (regions, durations) from the plant's switches."""
+    _, regions, times = plant.switching_sequence(orbit.x0, tau)
+    return SegmentFlow.from_switches(regions, times, tau)
+
+
 def flight(model, U, hinge):
     """A settled cycle at U: (plant, orbit, time of flight, samples of the flight)."""
     plant = FreeplayPlant(model, U, hinge)
@@ -25,7 +31,7 @@ def flight(model, U, hinge):
 def test_flow_equals_the_exact_plant(rom4, U_f, ratio, hinge):
     plant, orbit, tau, run = flight(rom4, ratio * U_f, hinge)
     flow = SegmentFlow(rom4, hinge)
-    regions, durations = flow.sequence(run.t, run.x[IB])
+    regions, durations = sequence(plant, orbit, tau)
     assert len(regions) >= 2
     x_end, Phi, durations = flow.flow(orbit.U, orbit.x0, tau, regions, durations)
     x_ref, Phi_ref = plant.transition(orbit.x0, tau)
@@ -40,9 +46,9 @@ def test_flow_equals_the_exact_plant(rom4, U_f, ratio, hinge):
 
 def test_other_airspeed_without_a_new_plant(rom4, U_f):
     """The region matrices at another airspeed come from the model: same flight as a plant built there."""
-    _, orbit, tau, run = flight(rom4, 0.27 * U_f, GAP)
+    plant, orbit, tau, run = flight(rom4, 0.27 * U_f, GAP)
     flow = SegmentFlow(rom4, GAP)
-    regions, durations = flow.sequence(run.t, run.x[IB])
+    regions, durations = sequence(plant, orbit, tau)
     U = 1.002 * orbit.U
     tau = tau - 0.05 * durations[-1]  # end inside the last region (at U the flight ends on an edge)
     x_end, Phi, _ = flow.flow(U, orbit.x0, tau, regions, durations)
@@ -55,9 +61,9 @@ def test_other_airspeed_without_a_new_plant(rom4, U_f):
 def test_airspeed_derivative_equals_central_difference_of_the_exact_plant(rom4, U_f, ratio, hinge):
     """dx_end/dU at fixed start and flight time (the continuation's dF/dU column) against the exact plants
     built at U -/+ dU (central difference: error O(dU^2) and rounding / dU, ~1e-8 here)."""
-    _, orbit, tau, run = flight(rom4, ratio * U_f, hinge)
+    plant, orbit, tau, run = flight(rom4, ratio * U_f, hinge)
     flow = SegmentFlow(rom4, hinge)
-    regions, durations = flow.sequence(run.t, run.x[IB])
+    regions, durations = sequence(plant, orbit, tau)
     tau = tau - 0.05 * durations[-1]  # end inside the last region: the flights at U -/+ dU switch alike
     x_end, _, _, dx_dU = flow.flow(orbit.U, orbit.x0, tau, regions, durations, with_dU=True)
     assert np.abs(x_end - flow.flow(orbit.U, orbit.x0, tau, regions, durations)[0]).max() == 0.0
@@ -68,8 +74,8 @@ def test_airspeed_derivative_equals_central_difference_of_the_exact_plant(rom4, 
 
 
 def test_matrix_exponential_route_equals_modal_route(rom4, U_f, monkeypatch):
-    _, orbit, tau, run = flight(rom4, 0.55 * U_f, GAP)
-    regions, durations = SegmentFlow(rom4, GAP).sequence(run.t, run.x[IB])
+    plant, orbit, tau, run = flight(rom4, 0.55 * U_f, GAP)
+    regions, durations = sequence(plant, orbit, tau)
     modal = SegmentFlow(rom4, GAP).flow(orbit.U, orbit.x0, tau, regions, durations)
     monkeypatch.setattr(segments, "_MODAL_COND", 0.0)  # refuse every modal form
     flow = SegmentFlow(rom4, GAP)
@@ -80,9 +86,9 @@ def test_matrix_exponential_route_equals_modal_route(rom4, U_f, monkeypatch):
 
 
 def test_a_wrong_sequence_is_refused(rom4, U_f):
-    _, orbit, tau, run = flight(rom4, 0.27 * U_f, GAP)
+    plant, orbit, tau, run = flight(rom4, 0.27 * U_f, GAP)
     flow = SegmentFlow(rom4, GAP)
-    regions, durations = flow.sequence(run.t, run.x[IB])
+    regions, durations = sequence(plant, orbit, tau)
     with pytest.raises(SequenceError):  # the upper stop for the whole flight: beta leaves it
         flow.samples(orbit.U, orbit.x0, (2,), [tau], tau / 400, 400)
     with pytest.raises(SequenceError):  # starting inside the gap while beta rises into the stop

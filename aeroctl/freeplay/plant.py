@@ -312,17 +312,33 @@ class FreeplayPlant:
         T : float
             Duration [s].
         """
+        x_end, regions, times = self.switching_sequence(x0, T)
+        Phi, edges = np.eye(self.n), np.r_[0.0, times, T]
+        for r, t_a, t_b in zip(regions, edges[:-1], edges[1:]):
+            if t_b > t_a:
+                Phi = self._expm.expm(r, t_b - t_a)[:self.n, :self.n] @ Phi
+        return x_end, Phi
+
+    def switching_sequence(self, x0, T: float):
+        """Free response over ``T`` [s] with the regions it passes through and the switching times.
+
+        Returns ``(x(T), regions, times)``: ``regions[0]`` is the region of
+        ``x0`` (an edge counts as inside), ``regions[i]`` the one entered at
+        ``times[i-1]`` [s], crossings located to rounding.
+
+        Parameters
+        ----------
+        x0 : array_like (n,)
+            Initial state [SI].
+        T : float
+            Duration [s].
+        """
         T = check_positive("T", T)
         y = self._augment(x0, 0.0, 0.0)
         r = self.region_of(y)
-        _, h = sub_step(T, self.max_substep)
-        run = propagate(self._regions, y, r, T, 1, h)
-        Phi, t_prev = np.eye(self.n), 0.0
-        for t_sw, r_new in run.switches + [(T, None)]:
-            if t_sw > t_prev:
-                Phi = self._expm.expm(r, t_sw - t_prev)[:self.n, :self.n] @ Phi
-            t_prev, r = t_sw, (r_new if r_new is not None else r)
-        return run.out[0, :self.n].copy(), Phi
+        run = propagate(self._regions, y, r, T, 1, sub_step(T, self.max_substep)[1])
+        regions = (r,) + tuple(int(r_new) for _, r_new in run.switches)
+        return run.out[0, :self.n].copy(), regions, np.array([t for t, _ in run.switches], dtype=float)
 
     def simulate(self, x0, t_end: float, dt_out: float = 5e-3, u=None, gust=None,
                  beta_bound: float | None = None) -> FreeplayResponse:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aeroctl.freeplay import IB, FreeplayPlant
+from aeroctl.freeplay import IB, IBD, FreeplayPlant
 from aeroctl.lco.segments import SegmentFlow, SequenceError
 from aeroctl.lco.shooting import (
     _N_SAMPLES,
@@ -30,10 +30,11 @@ _DU_REL = 1e-7  # relative airspeed step of the forward difference dF/dU (exact 
 _PIN_U = 0.2  # |t_U| above which the corrector holds the airspeed (far from folds)
 _U_SCALE = 0.25  # the airspeed's unit in the arclength metric, as a fraction of the start's airspeed
 SYMMETRIC = 1e-6  # |mean| / rms of h, alpha, beta below which an orbit of an odd field is symmetric
-_N_SEQUENCE = 800  # samples of the flight from which a switching sequence is read
 _SAME_FLOW = 1e-8  # largest scaled difference between segment flow and exact plant for the same sequence
+_REREADS = 2  # sequences read at Newton iterates that left theirs, per correction
 _KNOWN = 4  # switching sequences remembered (a grazing's location goes back and forth across it)
 _CHECK_EVERY = 25  # points on the segment flow between checks against the exact plant
+_KEEP_FLOWS = 16  # corrected points whose segment-flow samples are kept (bifurcation location revisits them)
 
 
 class Problem:
@@ -64,9 +65,10 @@ class Problem:
         self.seq = None  # (regions, durations) of the last orbit, or None: exact plant only
         self.fast = True  # evaluate on the segment flow (False: on the exact plant)
         self.counts = {"segments": 0, "exact": 0}  # corrected points by route
-        self._samples = None  # (v, samples) of the last point corrected on the segment flow
+        self._flows: dict = {}  # id(v) -> (v, samples) of the points corrected lately on the segment flow
         self._known: dict = {}  # regions -> durations of the sequences seen lately
         self.read_sequence(orbit.x0, tau, orbit.U)
+        self.seq0 = self.seq  # the start's sequence: each direction of the continuation begins from it
         self._remember()
 
     def rescale(self, factor, *vectors):
@@ -84,19 +86,23 @@ class Problem:
         if U not in self._plants:
             if len(self._plants) > 8:
                 self._plants.clear()
-            self._plants[U] = FreeplayPlant(self.model, U, self.hinge)
+            self._plants[U] = FreeplayPlant(self.segments.model, U, self.hinge)  # the free model: no rebuild
         return self._plants[U]
 
     def read_sequence(self, x, tau, U):
-        """The switching sequence of the flight from ``x`` over ``tau`` on the exact plant (None if unreadable)."""
-        res = self.plant(U).simulate(x, tau, tau / _N_SEQUENCE)
+        """The switching sequence of the flight from ``x`` over ``tau`` on the exact plant (None if unreadable).
+
+        The plant's own crossings (:meth:`SegmentFlow.from_switches`), accepted
+        where the segment flow along them ends where the plant does.
+        """
+        x_exact, regions, times = self.plant(U).switching_sequence(x, tau)
         self.seq = None
         try:
-            regions, durations = self.segments.sequence(res.t, res.x[IB])
+            regions, durations = SegmentFlow.from_switches(regions, times, tau)
             x_end, _, durations = self.segments.flow(U, x, tau, regions, durations)
         except SequenceError:
             return
-        if np.abs((x_end - res.x[:, -1]) / self.s[:self.n]).max() < _SAME_FLOW:
+        if np.abs((x_end - x_exact) / self.s[:self.n]).max() < _SAME_FLOW:
             self.seq = (regions, durations)
 
     def unpack(self, v):
@@ -173,7 +179,10 @@ class Problem:
             tried.add(self.seq[0])
             try:
                 v, x_end, Phi, it = self._newton(v_pred, t_dir, v_base, s_target, tol, max_iter)
-                self._samples = (v, self._segment_samples(v))
+                samples = self._segment_samples(v, self.seq)  # also checks every segment stays in its region
+                if len(self._flows) >= _KEEP_FLOWS:
+                    self._flows.pop(next(iter(self._flows)))
+                self._flows[id(v)] = (v, samples)
                 self.counts["segments"] += 1
                 if self.counts["segments"] % _CHECK_EVERY == 0:
                     self._check(v, x_end)
@@ -208,14 +217,14 @@ class Problem:
         if np.abs((self.plant(U).transition(x, tau)[0] - x_end) / self.s[:self.n]).max() > _SAME_FLOW:
             raise SequenceError("the exact plant disagrees with the segment flow")
 
-    def _segment_samples(self, v):
-        """``(t, X, acc, period)``: one period of the orbit of ``v`` sampled on the segment flow
-        (SequenceError where it leaves its segments' regions)."""
+    def _segment_samples(self, v, seq):
+        """``(t, X, acc, period)``: one period of the orbit of ``v`` sampled on the segment flow of the
+        switching sequence ``seq`` (SequenceError where it leaves its segments' regions)."""
         x, tau, U = self.unpack(v)
-        regions, durations = self.seq
+        regions, durations = seq
         count = _N_SAMPLES // 2 if self.half else _N_SAMPLES
         period = 2 * tau if self.half else tau
-        t, X, acc = self.segments.samples(U, x, regions, durations, period / _N_SAMPLES, count)
+        t, X, acc = self.segments.samples(U, x, regions, durations, period / _N_SAMPLES, count, rows=IBD + 1)
         if self.half:  # odd field: the second half is the mirror image of the first
             t = np.arange(_N_SAMPLES + 1) * (period / _N_SAMPLES)
             X, acc = np.hstack([X, -X[:, 1:]]), np.concatenate([acc, -acc[1:]])
@@ -233,9 +242,18 @@ class Problem:
         """
         v = v_pred.copy()
         pinned = abs(t_dir[-1]) >= _PIN_U
-        col, step = None, np.inf
+        col, step, reads = None, np.inf, 0
         for it in range(1, max_iter + 1):
-            F, Jv, x_end, Phi = self.evaluate(v, with_dU=not pinned and col is None)
+            try:
+                F, Jv, x_end, Phi = self.evaluate(v, with_dU=not pinned and col is None)
+            except SequenceError:  # the iterate has left the sequence: read the iterate's own, go on
+                if it == 1 or reads == _REREADS or not self.fast:
+                    raise
+                reads += 1
+                self.read_sequence(*self.unpack(v))
+                if self.seq is None:
+                    raise
+                F, Jv, x_end, Phi = self.evaluate(v, with_dU=not pinned and col is None)
             if pinned:  # the airspeed column is not needed
                 dv = np.append(np.linalg.solve(Jv[:, :self.n], -F), 0.0)
             else:
@@ -252,14 +270,18 @@ class Problem:
             elif step >= last:  # the steps stopped contracting: Newton diverges from this predictor
                 break
             v = v + dv
+        if reads:  # not Newton's failure alone: the sequence changed on the way (the caller tries others)
+            raise SequenceError("corrector did not converge across a change of switching sequence")
         raise ShootingError("corrector did not converge")
 
     def orbit(self, v, x_end, Phi, it, err=0.0):
         """The :class:`PeriodicOrbit` of a corrected ``v`` (signals from the segment-flow samples when taken)."""
         x, tau, U = self.unpack(v)
-        if self._samples is not None and self._samples[0] is v:
+        known = self._flows.get(id(v))
+        if known is not None and known[0] is v:
+            t, X, acc, period = known[1]
             return orbit_from_parts(U, x, tau, self.half, self.section, self.segments.rhs(U, x_end), Phi, it,
-                                    err, sampled_signals(*self._samples[1][:3], self.hinge, self._samples[1][3]))
+                                    err, sampled_signals(t, X, acc, self.hinge, period))
         return _finish(self.plant(U), x, tau, self.half, self.section, Phi, x_end, it, err)
 
 

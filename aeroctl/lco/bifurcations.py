@@ -30,6 +30,7 @@ from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _map_jacobian
 __all__ = ["BifurcationPoint", "BIFURCATION_TYPES", "events_between"]
 
 _GRAZE = 1e-5  # a located grazing must bring a turning point this close to an edge [half-gaps]
+_XTOL = 1e-6  # Brent's tolerance on the arclength, over the bracket [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
 
 
@@ -64,12 +65,14 @@ def _sorted_abs(o):
     return np.sort(np.abs(o.map_multipliers))[::-1]
 
 
-def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, t_a, t_b, ds, back, tol):
-    """Bifurcations between consecutive points ``a`` and ``b`` (``ds`` apart along ``t_a``).
+def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t_a, t_b, tol):
+    """Bifurcations between consecutive points ``a`` and ``b`` of a branch.
 
-    ``t_a``, ``t_b`` are the secants into ``a`` and into ``b``; a change of
-    sign of their airspeed components puts the fold between the previous
-    point (``back`` behind ``a``) and ``b``.
+    The test functions are evaluated on points corrected along the
+    arclength ``s = t_a . (v - v_a)`` from a quadratic interpolant through
+    the previous point, ``a`` and ``b`` (the corrector then converges in two
+    or three iterations). A change of sign of the airspeed components of
+    ``t_a`` and ``t_b`` puts the fold between the previous point and ``b``.
 
     Parameters
     ----------
@@ -78,14 +81,12 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, t_a, t_b, ds, 
         ``evaluate``, ``tangent``, ``orbit``, ``rhs`` and ``half``.
     a, b : PeriodicOrbit
         Consecutive points of the branch.
-    v_a : ndarray
-        Scaled unknowns of ``a`` [-].
+    v_a, v_b : ndarray
+        Their scaled unknowns [-].
+    v_prev : ndarray or None
+        Scaled unknowns of the point before ``a`` (None at the branch's start) [-].
     t_a, t_b : ndarray
         Unit secants into ``a`` and into ``b`` (scaled) [-].
-    ds : float
-        Arclength from ``a`` to ``b`` along ``t_a`` (scaled) [-].
-    back : float
-        Arclength from the point before ``a`` to ``a`` (scaled) [-].
     tol : float
         Corrector tolerance (scaled) [-].
 
@@ -94,15 +95,27 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, t_a, t_b, ds, 
     list of BifurcationPoint
     """
     out = []
+    s_b = float(t_a @ (v_b - v_a))
+    nodes = [(0.0, v_a), (s_b, v_b)] + ([] if v_prev is None else [(float(t_a @ (v_prev - v_a)), v_prev)])
+
+    def guess(s):  # Lagrange interpolation through the known points, in the arclength along t_a
+        out_v = np.zeros_like(v_a)
+        for i, (si, vi) in enumerate(nodes):
+            w = 1.0
+            for j, (sj, _) in enumerate(nodes):
+                if j != i:
+                    w *= (s - sj) / (si - sj)
+            out_v = out_v + w * vi
+        return out_v
 
     corrected = {}  # s -> corrected point: Brent's last iterate is usually the root it returns
 
     def at(s):
         if s not in corrected:
-            corrected[s] = prob.correct(v_a + s * t_a, t_a, v_a, s, tol, 12)
+            corrected[s] = prob.correct(guess(s), t_a, v_a, s, tol, 12)
         return corrected[s]
 
-    ends = {0.0: a, ds: b}  # Brent's method starts at the bracket's ends: the two points are known there
+    ends = {0.0: a, s_b: b}  # Brent's method starts at the bracket's ends: the two points are known there
 
     def multipliers(s):
         if s in ends:
@@ -112,7 +125,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, t_a, t_b, ds, 
 
     def located(g, typ, mult=None, lo=0.0):
         try:
-            s = scipy.optimize.brentq(g, lo, ds, xtol=1e-8 * ds, rtol=1e-12, maxiter=60)
+            s = scipy.optimize.brentq(g, lo, s_b, xtol=_XTOL * abs(s_b - lo), rtol=1e-12, maxiter=60)
             v, x_end, Phi, it = at(s)
         except (ValueError, RuntimeError, ShootingError):
             return
@@ -123,7 +136,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, t_a, t_b, ds, 
     fold = t_a[-1] * t_b[-1] < 0
     if fold:
         located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
-                lo=-back)
+                lo=nodes[-1][0] if v_prev is not None else 0.0)
     na, nb = _unstable_count(a), _unstable_count(b)
     if na != nb:
         k = min(na, nb)

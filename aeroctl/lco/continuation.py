@@ -203,7 +203,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
     v_prev = None
-    prob.s = prob.s0.copy()  # each direction starts in the start's units
+    prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     rms_ref = dict(start.rms)
     reason = f"max_points={max_points} reached"
     while len(orbits) <= max_points:
@@ -229,9 +229,8 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             reason = "reaches the symmetric branch at a symmetry-breaking point (beyond: the mirror-image cycle)"
             break
         if locate:
-            back = 0.0 if v_prev is None else float(np.linalg.norm(v - v_prev))
             bif += [replace(b, index=len(orbits))
-                    for b in events_between(prob, orbits[-1], o_new, v, t, t_new, ds, back, tol)]
+                    for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol)]
         v_prev = v
         orbits.append(o_new)
         its.append(it)

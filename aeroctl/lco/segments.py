@@ -21,7 +21,7 @@ start are
 the moving switching times contributing nothing because the vector field is
 continuous across the edges (the saltation matrices are the identity). This
 is a boundary-value description of the same exact flow, not an event
-propagator: the sequence is read from an exact simulation of
+propagator: the sequence comes from the switches of
 :class:`aeroctl.freeplay.FreeplayPlant`, and :meth:`SegmentFlow.samples`
 reports when the composed flow leaves a region its segment assumes (the
 sequence has changed: back to the exact plant).
@@ -40,6 +40,7 @@ __all__ = ["SegmentFlow", "SequenceError"]
 _INNER_MAX = 12  # scalar Newton iterations per switching time
 _INNER_TOL = 1e-13  # switching-time step below which it has converged, over the time of flight [-]
 _MODAL_COND = 1e3  # largest cond(V) of a region's eigenvectors for the modal form of its flow
+_INSTANT = 1e-9  # a segment this short (over the time of flight) at a flight's start or end is its edge
 _REGION_TOL = 1e-9  # a sample this far (over the half gap) on the wrong side of an edge breaks the sequence
 
 
@@ -72,6 +73,7 @@ class SegmentFlow:
         self._forms: dict = {}
         self._dforms: dict = {}
         self._balance = None
+        self._rows: dict = {}
         self._tol = _REGION_TOL * hinge.half_width
 
     def matrices(self, U: float) -> list:
@@ -202,31 +204,33 @@ class SegmentFlow:
             return self.hinge.delta_hi
         raise SequenceError(f"regions {r_from} and {r_to} are not adjacent")
 
-    def sequence(self, t, beta) -> tuple:
-        """``(regions, durations)`` of a sampled flight: the regions in order and their durations [s].
-
-        The first and last samples may sit on an edge; the switching times
-        are interpolated linearly between samples (refined by :meth:`flow`).
+    @staticmethod
+    def from_switches(regions, times, tau: float) -> tuple:
+        """``(regions, durations)`` of a flight from the exact plant's switches
+        (:meth:`aeroctl.freeplay.FreeplayPlant.switching_sequence`), less a segment shorter than
+        ``1e-9 tau`` at the start or the end (the flight starts or ends on an edge: the section).
 
         Parameters
         ----------
-        t : ndarray (k,)
-            Sample times from 0 to the time of flight [s].
-        beta : ndarray (k,)
-            Flap angle there [rad].
+        regions : sequence of int
+            Regions in order (one more than ``times``).
+        times : array_like
+            Switching times [s], increasing, inside ``[0, tau]``.
+        tau : float
+            Time of flight [s].
+
+        Raises
+        ------
+        SequenceError
+            No segment is left.
         """
-        reg = np.array([self.hinge.region(float(b)) for b in beta[1:-1]])
-        if reg.size == 0:
-            raise SequenceError("too few samples")
-        cut = np.flatnonzero(np.diff(reg)) + 1  # first sample (of beta[1:-1]) of each new region
-        regions = tuple(int(r) for r in reg[np.r_[0, cut]])
-        times = []
-        for c, r_prev, r_next in zip(cut, regions[:-1], regions[1:]):
-            e = self._edge(r_prev, r_next)
-            b0, b1, t0, t1 = beta[c], beta[c + 1], t[c], t[c + 1]
-            times.append(t0 + (t1 - t0) * (e - b0) / (b1 - b0) if b1 != b0 else t0)
-        edges = np.r_[0.0, times, t[-1]]
-        return regions, np.diff(edges)
+        durations = np.diff(np.r_[0.0, np.asarray(times, dtype=float), tau])
+        keep = np.ones(len(regions), dtype=bool)
+        keep[0] &= durations[0] > _INSTANT * tau
+        keep[-1] &= durations[-1] > _INSTANT * tau
+        if not keep.any():
+            raise SequenceError("the flight has no segment")
+        return tuple(int(r) for r, k in zip(regions, keep) if k), durations[keep]
 
     def flow(self, U: float, x0, tau: float, regions, durations, with_dU: bool = False):
         """End state, transition matrix and segment durations of a flight along ``regions``.
@@ -291,8 +295,9 @@ class SegmentFlow:
             return y[:n], Phi, np.array(out), dx
         return y[:n], Phi, np.array(out)
 
-    def samples(self, U: float, x0, regions, durations, dt: float, count: int):
-        """States and ``beta_ddot`` at ``k dt``, ``k = 0..count``, along the segments.
+    def samples(self, U: float, x0, regions, durations, dt: float, count: int, rows: int | None = None):
+        """States and ``beta_ddot`` at ``k dt``, ``k = 0..count``, along the segments (one product per
+        segment in modal form: ``x = x_eq + V e^{Lambda t} c``, ``beta_ddot = V_{beta_dot} Lambda e^{Lambda t} c``).
 
         Parameters
         ----------
@@ -308,10 +313,13 @@ class SegmentFlow:
             Sample interval [s].
         count : int
             Last sample index (``count dt`` = the time of flight).
+        rows : int, optional
+            Return only the leading ``rows`` states (at least 6: h, alpha,
+            beta and their rates); default all.
 
         Returns
         -------
-        (t, X, acc) : ndarray (count+1,), ndarray (n, count+1), ndarray (count+1,)
+        (t, X, acc) : ndarray (count+1,), ndarray (rows, count+1), ndarray (count+1,)
 
         Raises
         ------
@@ -321,36 +329,49 @@ class SegmentFlow:
         """
         Z = self.matrices(U)
         n = self.n
+        rows = n if rows is None else int(rows)
+        if not IBD < rows <= n:
+            raise ValueError(f"rows must lie in [{IBD + 1}, {n}], got {rows}")
         t = np.arange(count + 1) * dt
-        Y = np.empty((count + 1, n + 1))
-        acc = np.empty(count + 1)
+        Y = np.empty((count + 1, rows + 1))  # the leading states, then beta_ddot
         y, t0, k = np.append(np.asarray(x0, dtype=float), 1.0), 0.0, 0
         bounds = np.cumsum(durations)
         bounds[-1] = t[-1] + dt  # the end sample belongs to the last segment
         lo, hi = self.hinge.delta_lo - self._tol, self.hinge.delta_hi + self._tol
         for r, t1 in zip(regions, bounds):
-            Zr = Z[r]
             k_end = min(int(np.searchsorted(t, t1, side="left")), count + 1)
             if k_end > k:
                 form = self._forms[U][r]
                 if form is None:
-                    Y[k] = scipy.linalg.expm(Zr * (t[k] - t0)) @ y
+                    Zr = Z[r]
+                    block = np.empty((k_end - k, n + 1))
+                    block[0] = scipy.linalg.expm(Zr * (t[k] - t0)) @ y
                     E = scipy.linalg.expm(Zr * dt)
-                    for j in range(k + 1, k_end):
-                        Y[j] = E @ Y[j - 1]
+                    for j in range(1, k_end - k):
+                        block[j] = E @ block[j - 1]
+                    Y[k:k_end, :rows] = block[:, :rows]
+                    Y[k:k_end, rows] = block @ Zr[IBD]
                 else:
                     lam, V, Vi, x_eq = form
                     c = Vi @ (y[:n] - x_eq)
-                    Y[k:k_end, :n] = x_eq + ((np.exp(np.outer(t[k:k_end] - t0, lam)) * c) @ V.T).real
-                    Y[k:k_end, n] = 1.0
+                    Y[k:k_end] = ((np.exp(np.outer(t[k:k_end] - t0, lam)) * c) @ self._sample_rows(U, r, rows)).real
+                    Y[k:k_end, :rows] += x_eq[:rows]
                 b = Y[k:k_end, IB]
                 if (r != 2 and b.max() > (hi if r == 1 else self.hinge.delta_lo + self._tol)) or \
                         (r != 0 and b.min() < (lo if r == 1 else self.hinge.delta_hi - self._tol)):
                     raise SequenceError("the flow leaves a segment's region: the switching sequence has changed")
-                acc[k:k_end] = Y[k:k_end] @ Zr[IBD]
             y = self._region_flow(U, r, t1 - t0, y)[0] if t1 <= t[-1] else y
             t0, k = t1, max(k, k_end)
-        return t, Y[:, :n].T, acc
+        return t, Y[:, :rows].T, Y[:, rows]
+
+    def _sample_rows(self, U, r, rows):
+        """``[V[:rows], V[beta_dot] lam]^T`` (n, rows+1) of region ``r``'s modal form: states and beta_ddot."""
+        if (U, r, rows) not in self._rows:
+            lam, V, _, _ = self._forms[U][r]
+            if len(self._rows) > 48:
+                self._rows.clear()
+            self._rows[U, r, rows] = np.vstack([V[:rows], V[IBD] * lam]).T.copy()
+        return self._rows[U, r, rows]
 
 
 def _modal(A, d):
@@ -360,19 +381,17 @@ def _modal(A, d):
     a short sum of exponentials, and samples are one product. The
     eigenvectors are those of the balanced ``D^-1 A D`` (``D = diag(d)``),
     accepted when their 1-norm condition number is at most ``_MODAL_COND``
-    and the eigen-residual is at rounding (true of the ROMs: 5-40).
+    (true of the ROMs: 5-40). LAPACK's eigenpairs have residuals at rounding
+    (backward stability), so with a bounded condition number the modal form
+    reproduces ``expm`` to a few hundred roundings.
     """
-    Ab = A * (1.0 / d)[:, None] * d[None, :]
-    lam, Vb = np.linalg.eig(Ab)
-    if not np.all(np.isfinite(Vb)):
-        return None
-    Vb = Vb / np.linalg.norm(Vb, axis=0)
+    lam, Vb = np.linalg.eig(A * (1.0 / d)[:, None] * d[None, :])  # columns of unit 2-norm
     try:
         Vbi = np.linalg.inv(Vb)
     except np.linalg.LinAlgError:
         return None
-    if np.abs(Vb).sum(axis=0).max() * np.abs(Vbi).sum(axis=0).max() > _MODAL_COND or \
-            np.abs(Ab @ Vb - Vb * lam).max() > 1e-12 * max(float(np.abs(Ab).sum(axis=0).max()), 1.0):
+    cond = np.abs(Vb).sum(axis=0).max() * np.abs(Vbi).sum(axis=0).max()
+    if not cond <= _MODAL_COND:  # also refuses NaN
         return None
     return lam, Vb * d[:, None], Vbi / d[None, :]
 

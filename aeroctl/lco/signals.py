@@ -15,6 +15,8 @@ from aeroctl.freeplay import IB, IBD
 
 __all__ = ["poincare_crossings", "cycle_rms", "hermite", "sampled_signals"]
 
+_ROOT_ITER = 60  # most safeguarded-Newton steps per root (bisection alone halves the bracket 60 times)
+
 
 def poincare_crossings(t, value, rate, level: float = 0.0) -> np.ndarray:
     """Times [s] of upward crossings of ``value`` through ``level`` (the Poincare section).
@@ -46,18 +48,25 @@ def _upward(t, g, d):
 
 def _hermite_roots(t0, h, a, b, g1, d1):
     """Times [s] of the root on each interval of the cubic Hermite interpolant through ``a`` (slope ``b``
-    per interval) and ``g1`` (slope ``d1``), ``a < 0 <= g1``; every interval on its own."""
+    per interval) and ``g1`` (slope ``d1``), ``a < 0 <= g1``; every interval on its own.
+
+    Safeguarded Newton from the chord's root, all intervals at once: a step
+    leaving the bracket ``p(lo) < 0 <= p(hi)`` is replaced by bisection, so
+    it converges (quadratically near a simple root) to rounding.
+    """
     c, e = -3 * a - 2 * b + 3 * g1 - d1, 2 * a + b - 2 * g1 + d1
     lo, hi = np.zeros(a.size), np.ones(a.size)
-    for _ in range(16):  # bisection on [lo, hi] where p(lo) < 0 <= p(hi), all crossings at once
-        s = 0.5 * (lo + hi)
-        below = a + s * (b + s * (c + s * e)) < 0
-        lo, hi = np.where(below, s, lo), np.where(below, hi, s)
-    s = 0.5 * (lo + hi)
-    for _ in range(3):  # then Newton, kept inside the bracket (a simple root: to rounding)
+    s = -a / (g1 - a)  # g1 - a > 0
+    for _ in range(_ROOT_ITER):
         p, dp = a + s * (b + s * (c + s * e)), b + s * (2 * c + 3 * s * e)
-        safe = np.abs(dp) > 0
-        s = np.clip(np.where(safe, s - p / np.where(safe, dp, 1.0), s), lo, hi)
+        below = p < 0
+        lo, hi = np.where(below, s, lo), np.where(below, hi, s)
+        s_new = s - np.divide(p, dp, out=np.full_like(p, np.inf), where=dp != 0)
+        s_new = np.where((s_new >= lo) & (s_new <= hi), s_new, 0.5 * (lo + hi))  # also replaces NaN
+        done = np.abs(s_new - s).max(initial=0.0) <= 1e-13  # of the interval: far below the O(h^4) interpolation error
+        s = s_new
+        if done:
+            break
     return t0 + s * h
 
 
@@ -140,8 +149,20 @@ def sampled_signals(t, X, acc, hinge, period_s: float):
     if abs(t_b - t[-1]) <= 1e-12 * period_s:  # the samples span the period (to rounding): no end values
         t_b = float(t[-1])
     rms, mean = {}, {}
-    for name, (i, j) in _DOF.items():
-        rms[name], mean[name] = cycle_rms(t, X[i], X[j], 0.0, t_b)
+    if t_b == t[-1]:  # the samples span the period: the corrected trapezoidal rule of cycle_rms, all at once
+        rows, rates = [i for i, _ in _DOF.values()], [j for _, j in _DOF.values()]
+        v, d, h = X[rows], X[rates], np.diff(t)
+        span = t_b - float(t[0])
+
+        def integral(f, fp):
+            return (h / 2 * (f[:, :-1] + f[:, 1:]) + h * h / 12 * (fp[:, :-1] - fp[:, 1:])).sum(axis=1) / span
+
+        m, sq = integral(v, d), integral(v * v, 2 * v * d)
+        for k, name in enumerate(_DOF):
+            rms[name], mean[name] = math.sqrt(max(float(sq[k]), 0.0)), float(m[k])
+    else:
+        for name, (i, j) in _DOF.items():
+            rms[name], mean[name] = cycle_rms(t, X[i], X[j], 0.0, t_b)
     rate = X[IBD]
     maxima, minima = _upward(t, -rate, -acc), _upward(t, rate, acc)  # beta_dot from + to -, and from - to +
     turns = _hermite_roots(*(np.concatenate(pair) for pair in zip(maxima, minima)))  # both at once
@@ -153,6 +174,6 @@ def sampled_signals(t, X, acc, hinge, period_s: float):
     b_turn = hermite(t, X[IB], rate, turns)
     b_max, b_min = b_turn[:maxima[0].size], b_turn[maxima[0].size:]
     margins = np.concatenate([b_max - nearer_edge(b_max), nearer_edge(b_min) - b_min])
-    inner = X[IB, 1:-1]  # x0 itself may sit on an edge: the closing step (last -> first) counts its crossing
-    n_switches = sum(int(np.count_nonzero(np.sign(inner - e) != np.sign(np.roll(inner - e, -1)))) for e in (lo, hi))
+    side = np.sign(X[IB, 1:-1] - np.array([[lo], [hi]]))  # x0 itself may sit on an edge: the closing
+    n_switches = int(np.count_nonzero(side != np.roll(side, -1, axis=1)))  # step (last -> first) counts its crossing
     return rms, mean, margins, n_switches
