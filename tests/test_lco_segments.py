@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import aeroctl.lco.segments as segments
-from aeroctl.freeplay import IB, IBD, FreeplayHinge, FreeplayPlant, edge_initial_state
+from aeroctl.freeplay import IBD, FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.segments import SegmentFlow, SequenceError
 from aeroctl.lco.shooting import orbit_from_run
