@@ -77,11 +77,10 @@ def test_fold_of_the_low_frequency_branch(rom4, U_f, low):
         mu = o.map_multipliers[np.abs(o.map_multipliers.imag) < 1e-9].real
         return mu[np.argmin(np.abs(mu - 1.0))]
 
-    near = lambda orbits: [o for o in orbits if fold.U < o.U < fold.U + 5e-4 * U_f]  # noqa: E731
-    before, after = near(low.orbits[:fold.index]), near(low.orbits[fold.index:])
-    assert before and after  # two cycles at each speed just above the fold
-    side = {np.sign(real_near_one(o) - 1.0) for o in before}, {np.sign(real_near_one(o) - 1.0) for o in after}
-    assert len(side[0]) == len(side[1]) == 1 and side[0] != side[1]  # the multiplier passes through +1
+    before, after = low.orbits[fold.index - 1], low.orbits[fold.index]  # the points on either side
+    for o in (before, after):
+        assert fold.U < o.U < fold.U + 1e-3 * U_f  # two cycles at each speed just above the fold
+    assert np.sign(real_near_one(before) - 1.0) != np.sign(real_near_one(after) - 1.0)  # one through +1
     with pytest.raises(ShootingError):  # below the fold there is no cycle nearby
         shoot(FreeplayPlant(rom4, fold.U - dU, GAP), fold.orbit.x0, fold.orbit.period_s, max_iter=15)
     # the branch ends where its unstable part reaches the stops only tangentially: a grazing

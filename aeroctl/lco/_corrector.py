@@ -160,8 +160,16 @@ class Problem:
     def correct(self, v_pred, t_dir, v_base, s_target, tol, max_iter):
         """Newton from ``v_pred`` (:meth:`_newton`), on the segment flow when its sequence holds.
 
-        Returns ``(v, x_end, Phi, iterations)``.
+        Returns ``(v, x_end, Phi, iterations)``; where it fails, the sequence is left as it was.
         """
+        entry = self.seq
+        try:
+            return self._correct(v_pred, t_dir, v_base, s_target, tol, max_iter)
+        except (ShootingError, np.linalg.LinAlgError):
+            self.seq = entry
+            raise
+
+    def _correct(self, v_pred, t_dir, v_base, s_target, tol, max_iter):
         current = [] if self.seq is None else [self.seq]
         queue = current + [q for q in reversed(self._known.items()) if not current or q[0] != current[0][0]]
         tried, read = set(), False

@@ -5,12 +5,12 @@ corrected points along the arclength and located by Brent's method:
 
 - fold: the airspeed component of the branch tangent (a real multiplier
   through +1 where ``U`` turns back);
-- stability changes: ``log |mu_k|`` for the k-th largest multiplier of the
-  solved map, ``k`` the number of unstable multipliers on the stabler side.
-  The critical multiplier at the located point gives the type: complex ->
-  Neimark-Sacker (torus), real negative -> period doubling (symmetry
-  breaking on the half-period map of a symmetric orbit), real positive
-  without a fold -> branch point;
+- stability changes: ``det(M + I)`` of the solved map's Jacobian (a real
+  multiplier through -1: period doubling, or symmetry breaking on the
+  half-period map of a symmetric orbit), the bialternate product
+  ``prod (mu_i mu_j - 1)`` (a complex pair through the unit circle:
+  Neimark-Sacker, a torus; kept only if the located pair is complex and
+  on the circle) and ``det(M - I)`` without a fold (a branch point);
 - grazing: where the number of edge crossings per period changes, the
   signed distance to its edge of the turning point of beta nearest to one
   (``PeriodicOrbit.edge_margins``); kept only if that turning point then
@@ -30,6 +30,8 @@ from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _map_jacobian
 __all__ = ["BifurcationPoint", "BIFURCATION_TYPES", "events_between"]
 
 _GRAZE = 1e-5  # a located grazing must bring a turning point this close to an edge [half-gaps]
+_REAL = 1e-9  # |Im mu| below which a multiplier is real
+_ON_CIRCLE = 1e-5  # a located stability change must bring its multiplier this close to the unit circle
 _XTOL = 1e-6  # Brent's tolerance on the arclength, over the bracket [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
 
@@ -57,12 +59,21 @@ class BifurcationPoint:
         return self.orbit.U
 
 
-def _unstable_count(o):
-    return int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0))
+def _tests(mu) -> np.ndarray:
+    """Test functions of the solved map's multipliers ``mu``, each changing sign where its bifurcation is:
+    ``det(M - I)`` (a real multiplier through +1), ``det(M + I)`` (through -1) and the bialternate
+    ``prod_{i<j} (mu_i mu_j - 1)`` (a complex pair through the unit circle, or a neutral saddle).
+
+    Each factor is divided by ``max(1, |factor|)`` (continuous and positive: same signs and roots, no
+    overflow). Unlike counts of multipliers outside the circle, these do not change where two
+    multipliers meet off the circle, nor cancel where two kinds cross within one step.
+    """
+    i, j = np.triu_indices(mu.size, 1)
+    return np.array([_bounded_product(f).real for f in (mu - 1.0, mu + 1.0, mu[i] * mu[j] - 1.0)])
 
 
-def _sorted_abs(o):
-    return np.sort(np.abs(o.map_multipliers))[::-1]
+def _bounded_product(f):
+    return np.prod(f / np.maximum(np.abs(f), 1.0))
 
 
 def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t_a, t_b, tol):
@@ -93,6 +104,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     Returns
     -------
     list of BifurcationPoint
+        With ``index`` -1 for a point between the previous point and ``a``, else 0.
     """
     out = []
     s_b = float(t_a @ (v_b - v_a))
@@ -119,9 +131,9 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
 
     def multipliers(s):
         if s in ends:
-            return _sorted_abs(ends[s])
+            return ends[s].map_multipliers
         v, x_end, Phi, _ = at(s)
-        return np.sort(np.abs(_map_jacobian(prob.rhs(v, x_end), Phi, prob.half)))[::-1]
+        return _map_jacobian(prob.rhs(v, x_end), Phi, prob.half)
 
     def located(g, typ, mult=None, lo=0.0):
         try:
@@ -131,24 +143,21 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             return
         o = prob.orbit(v, x_end, Phi, it)
         m = complex(mult(o)) if mult is not None else complex(math.nan)
-        out.append(BifurcationPoint(type=typ, orbit=o, multiplier=m, index=0))
+        out.append(BifurcationPoint(type=typ, orbit=o, multiplier=m, index=-1 if s < 0 else 0))
 
     fold = t_a[-1] * t_b[-1] < 0
     if fold:
         located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
                 lo=nodes[-1][0] if v_prev is not None else 0.0)
-    na, nb = _unstable_count(a), _unstable_count(b)
-    if na != nb:
-        k = min(na, nb)
-
-        def g(s):
-            return math.log(multipliers(s)[k])
-
-        located(g, "stability", lambda o: _critical(o, None))
-        if out and out[-1].type == "stability":
-            out[-1] = replace(out[-1], type=_stability_type(out[-1].multiplier, fold, prob.half))
-            if out[-1].type is None:
-                out.pop()
+    ta, tb = _tests(a.map_multipliers), _tests(b.map_multipliers)
+    for k in np.flatnonzero(np.sign(ta) != np.sign(tb)):
+        if k == 0 and fold:  # a real multiplier through +1 at the fold: found above
+            continue
+        typ = ("branch-point", "symmetry-breaking" if prob.half else "period-doubling", "neimark-sacker")[k]
+        located(lambda s, k=k: float(_tests(multipliers(s))[k]), typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]))
+        if out and out[-1].type == typ and not (abs(abs(out[-1].multiplier) - 1.0) <= _ON_CIRCLE and
+                                                (k < 2 or abs(out[-1].multiplier.imag) > _REAL)):
+            out.pop()  # a neutral saddle (two real multipliers with product 1), not a torus
     if a.n_switches != b.n_switches:
 
         def h(s):  # the turning point nearest to an edge, signed: > 0 where the motion crosses that edge
@@ -162,16 +171,9 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
 
 
 def _critical(o, target):
-    """The multiplier of the solved map closest to ``target`` (to the unit circle if None)."""
+    """The multiplier of the solved map closest to ``target`` (the complex one closest to the unit circle if None)."""
     mu = o.map_multipliers
+    if target is None and np.any(np.abs(mu.imag) > _REAL):
+        mu = mu[np.abs(mu.imag) > _REAL]
     dist = np.abs(np.abs(mu) - 1.0) if target is None else np.abs(mu - target)
     return complex(mu[np.argmin(dist)])
-
-
-def _stability_type(mu, fold, half):
-    """Bifurcation type from the critical multiplier of the solved map (None: the fold already found)."""
-    if abs(mu.imag) > 1e-6:
-        return "neimark-sacker"
-    if mu.real > 0:
-        return None if fold else "branch-point"
-    return "symmetry-breaking" if half else "period-doubling"

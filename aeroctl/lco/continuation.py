@@ -46,6 +46,7 @@ __all__ = ["OrbitBranch", "continue_orbit"]
 
 _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by less than this [half-gaps]
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
+_END_DS = 1e-4  # steps are halved down to this where they pass through an end of the branch [-]
 _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
 
 
@@ -202,22 +203,27 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
 def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta_max, tol, locate):
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
-    v_prev = None
+    v_prev = v_prev2 = None
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     rms_ref = dict(start.rms)
     reason = f"max_points={max_points} reached"
     while len(orbits) <= max_points:
         try:
-            v_new, x_end, Phi, it = prob.correct(v + ds * t, t, v, ds, tol, 8)
+            v_new, x_end, Phi, it = prob.correct(_predict(v, t, ds, v_prev, v_prev2), t, v, ds, tol, 8)
             t_new = (v_new - v) / np.linalg.norm(v_new - v)  # secant: the next predictor and the fold test
             o_new = prob.orbit(v_new, x_end, Phi, it)
         except (ShootingError, np.linalg.LinAlgError):
             ds *= 0.5
             if ds < ds_min:
-                reason = "step size fell below ds_min (corrector failed)"
+                reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
+                          if orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
+                          else "step size fell below ds_min (corrector failed)")
                 break
             continue
         if v_prev is not None and np.dot(v_new - v, v - v_prev) < 0:  # the secant reversed: retracing
+            if ds > _END_DS:  # the step overshot where the branch ends: close in on it
+                ds *= 0.5
+                continue
             end = orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
             reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
                       if end else "branch turned back")
@@ -226,18 +232,21 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
         near_symmetric = max(np.abs(m_new).max(), np.abs(m_old).max()) < _NEARSYMMETRIC
         if prob.asymmetric and (np.abs(m_new).max() < SYMMETRIC or (m_new @ m_old < 0 and near_symmetric)):
             # landed on, or passed through, the symmetric orbit (all means flip together on the pitchfork)
+            if np.abs(m_new).max() >= SYMMETRIC and ds > _END_DS:  # passed through: close in on it first
+                ds *= 0.5
+                continue
             reason = "reaches the symmetric branch at a symmetry-breaking point (beyond: the mirror-image cycle)"
             break
         if locate:
-            bif += [replace(b, index=len(orbits))
+            bif += [replace(b, index=len(orbits) + b.index)
                     for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol)]
-        v_prev = v
+        v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)
         its.append(it)
         v, t = v_new, t_new
         growth = max(o_new.rms[k] / rms_ref[k] for k in rms_ref)
         if growth > 2:  # a growing orbit: keep the steps relative to its size
-            v, t, v_prev = prob.rescale(growth, v, t, v_prev)
+            v, t, v_prev, v_prev2 = prob.rescale(growth, v, t, v_prev, v_prev2)
             rms_ref = {k: growth * r for k, r in rms_ref.items()}
         ds = min(ds * 1.5, ds_max) if it <= 3 else (ds * 0.7 if it >= 6 else ds)
         if not U_min <= o_new.U <= U_max:
@@ -254,6 +263,19 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
     folds = [b.orbit for b in bif if b.type == "fold"]
     bif = [b for b in bif if not (b.type == "branch-point" and any(_same(b.orbit, f) for f in folds))]
     return (orbits, bif, its), reason
+
+
+def _predict(v, t, ds, v_prev, v_prev2):
+    """Predictor ``ds`` along the secant ``t`` from ``v``: the quadratic through the last three points
+    (parametrised by their arclength along ``t``) where there are three, else the secant line."""
+    if v_prev is None or v_prev2 is None:
+        return v + ds * t
+    s1, s2 = float(t @ (v_prev - v)), float(t @ (v_prev2 - v))
+    if not s2 < s1 < 0.0:  # not behind one another along t (a sharp turn): the secant line
+        return v + ds * t
+    w1 = ds * (ds - s2) / (s1 * (s1 - s2))
+    w2 = ds * (ds - s1) / (s2 * (s2 - s1))
+    return v + w1 * (v_prev - v) + w2 * (v_prev2 - v)  # Lagrange at s = ds through (0, v), (s1, v1), (s2, v2)
 
 
 def _same(a: PeriodicOrbit, b: PeriodicOrbit, rtol: float = 1e-6) -> bool:
