@@ -20,7 +20,7 @@ corrected points along the arclength and located by Brent's method:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
