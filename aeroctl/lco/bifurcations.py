@@ -1,7 +1,7 @@
 """Bifurcations of periodic orbits between two points of a branch: detection, location, type.
 
 Test functions, each changing sign at its bifurcation, are evaluated on
-corrected points along the arclength and located by Brent's method:
+corrected points along the arclength and located by safeguarded inverse interpolation:
 
 - fold: the airspeed component of the branch tangent (a real multiplier
   through +1 where ``U`` turns back);
@@ -23,7 +23,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _map_jacobian
 
@@ -70,6 +69,56 @@ def _tests(mu) -> np.ndarray:
     """
     i, j = np.triu_indices(mu.size, 1)
     return np.array([_bounded_product(f).real for f in (mu - 1.0, mu + 1.0, mu[i] * mu[j] - 1.0)])
+
+
+def _root(g, lo, hi, xtol, known, first=None, slope=None, max_iter=24):
+    """Root of ``g`` on ``[lo, hi]`` from the exact values ``known`` [(s, g(s))] and an optional first guess.
+
+    Inverse quadratic interpolation through the three values nearest zero
+    (secant through two; Newton with ``slope`` from one), kept inside the
+    tightest bracket of values of opposite sign (else bisection), stopping
+    when an estimate moves less than ``xtol`` (superlinear: the last
+    evaluated point is then within about ``xtol`` of the root). Every value
+    costs a corrected point, so no more are asked for than these steps need.
+    """
+    pts = list(known)
+    s = _next(pts, lo, hi, slope) if first is None else first
+    for _ in range(max_iter):
+        s = min(max(s, lo), hi)
+        gs = g(s)
+        if gs == 0.0:
+            return s
+        pts.append((s, gs))
+        s_new = _next(pts, lo, hi, slope)
+        if abs(s_new - s) <= xtol:
+            return s
+        s = s_new
+    raise RuntimeError("root not located")
+
+
+def _next(pts, lo, hi, slope):
+    """Next estimate of :func:`_root`."""
+    neg, pos = [p[0] for p in pts if p[1] < 0], [p[0] for p in pts if p[1] > 0]
+    b_lo, b_hi = lo, hi
+    if neg and pos:
+        b_lo, b_hi = sorted(min(((n, q) for n in neg for q in pos), key=lambda nq: abs(nq[0] - nq[1])))
+    near = sorted(pts, key=lambda p: abs(p[1]))[:3]
+    if len(near) == 1:
+        s_new = near[0][0] - near[0][1] / slope
+    elif len(near) == 3 and len({p[1] for p in near}) == 3:  # Lagrange in g, at g = 0
+        (s0, g0), (s1, g1), (s2, g2) = near
+        s_new = (s0 * g1 * g2 / ((g0 - g1) * (g0 - g2)) + s1 * g0 * g2 / ((g1 - g0) * (g1 - g2)) +
+                 s2 * g0 * g1 / ((g2 - g0) * (g2 - g1)))
+    else:
+        (s0, g0), (s1, g1) = near[:2]
+        s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (s0 + s1)
+    return s_new if b_lo < s_new < b_hi else (0.5 * (b_lo + b_hi) if neg and pos else min(max(s_new, lo), hi))
+
+
+def _complex_counts(o) -> tuple:
+    """Complex multipliers of the solved map: how many, and how many outside the unit circle."""
+    mu = o.map_multipliers[np.abs(o.map_multipliers.imag) > _REAL]
+    return mu.size, int(np.count_nonzero(np.abs(mu) > 1.0))
 
 
 def _bounded_product(f):
@@ -120,14 +169,14 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             out_v = out_v + w * vi
         return out_v
 
-    corrected = {}  # s -> corrected point: Brent's last iterate is usually the root it returns
+    corrected = {}  # s -> corrected point: the root returned is the last one corrected
 
     def at(s):
         if s not in corrected:
             corrected[s] = prob.correct(guess(s), t_a, v_a, s, tol, 12)
         return corrected[s]
 
-    ends = {0.0: a, s_b: b}  # Brent's method starts at the bracket's ends: the two points are known there
+    ends = {0.0: a, s_b: b}  # the two points are known there
 
     def multipliers(s):
         if s in ends:
@@ -135,24 +184,32 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         v, x_end, Phi, _ = at(s)
         return _map_jacobian(prob.rhs(v, x_end), Phi, prob.half)
 
-    def located(g, typ, mult=None, lo=0.0):
+    def located(g, typ, mult=None, lo=0.0, known=None, first=None, slope=None):
+        if known is None:
+            known = [(s_e, g(s_e)) for s_e in (lo, s_b)]  # the ends: known orbits, no correction
+            if np.sign(known[0][1]) == np.sign(known[1][1]):
+                return
         try:
-            s = scipy.optimize.brentq(g, lo, s_b, xtol=_XTOL * abs(s_b - lo), rtol=1e-12, maxiter=60)
+            s = _root(g, lo, s_b, _XTOL * abs(s_b - lo), known, first, slope)
             v, x_end, Phi, it = at(s)
-        except (ValueError, RuntimeError, ShootingError):
+        except (RuntimeError, ShootingError):
             return
         o = prob.orbit(v, x_end, Phi, it)
         m = complex(mult(o)) if mult is not None else complex(math.nan)
         out.append(BifurcationPoint(type=typ, orbit=o, multiplier=m, index=-1 if s < 0 else 0))
 
     fold = t_a[-1] * t_b[-1] < 0
-    if fold:
+    if fold:  # t_U through zero: first guess where the secants' t_U, placed at mid-steps, interpolate to zero
+        lo = nodes[-1][0] if v_prev is not None else 0.0
+        slope = (t_b[-1] - t_a[-1]) / (0.5 * s_b - 0.5 * lo)
         located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
-                lo=nodes[-1][0] if v_prev is not None else 0.0)
+                lo=lo, known=[], first=0.5 * lo - t_a[-1] / slope, slope=slope)
     ta, tb = _tests(a.map_multipliers), _tests(b.map_multipliers)
     for k in np.flatnonzero(np.sign(ta) != np.sign(tb)):
         if k == 0 and fold:  # a real multiplier through +1 at the fold: found above
             continue
+        if k == 2 and _complex_counts(a) == _complex_counts(b):  # the complex pairs stay where they were:
+            continue  # two real multipliers passed through a product of 1 (a neutral saddle)
         typ = ("branch-point", "symmetry-breaking" if prob.half else "period-doubling", "neimark-sacker")[k]
         located(lambda s, k=k: float(_tests(multipliers(s))[k]), typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]))
         if out and out[-1].type == typ and not (abs(abs(out[-1].multiplier) - 1.0) <= _ON_CIRCLE and
