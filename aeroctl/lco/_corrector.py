@@ -124,12 +124,26 @@ class Problem:
         return self.segments.rhs(self.unpack(v)[2], x_end)
 
     def _residual(self, x, tau, U, with_dU=False):
-        """``(F, J, x_end, Phi, dF/dU or None)``: ``dF/dU`` exact on the segment flow (modal form) when asked."""
+        """``(F, J, x_end, Phi, dF/dU or None)``: ``dF/dU`` exact on the segment flow (modal form) when asked.
+
+        On the exact plant (no sequence, or ``fast`` off) the flight's own
+        switches give the segment flow that reproduces it (with its exact
+        ``dF/dU``); only where they do not is the plant's transition used.
+        """
         if not self.fast or self.seq is None:
-            return residual(self.plant(U), x, tau, self.half) + (None,)
-        regions, durations = self.seq
-        x_end, Phi, durations, *dU = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)
-        self.seq = (regions, durations)
+            plant = self.plant(U)
+            x_exact, regions, times = plant.switching_sequence(x, tau)
+            try:
+                regions, durations = SegmentFlow.from_switches(regions, times, tau)
+                x_end, Phi, durations, *dU = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)
+            except SequenceError:
+                return residual(plant, x, tau, self.half) + (None,)
+            if np.abs((x_end - x_exact) / self.s[:self.n]).max() >= _SAME_FLOW:
+                return residual(plant, x, tau, self.half) + (None,)
+        else:
+            regions, durations = self.seq
+            x_end, Phi, durations, *dU = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)
+            self.seq = (regions, durations)
         sign = 1.0 if self.half else -1.0
         J = Phi + sign * np.eye(self.n)
         J[:, IB] = self.segments.rhs(U, x_end)

@@ -33,12 +33,13 @@ import numpy as np
 import scipy.linalg
 
 from aeroctl.freeplay import IB, IBD, FreeplayHinge
+from aeroctl.lco._modal import affine_form, divided, modal_form
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["SegmentFlow", "SequenceError"]
 
 _INNER_MAX = 12  # scalar Newton iterations per switching time
-_INNER_TOL = 1e-13  # switching-time step below which it has converged, over the time of flight [-]
+_INNER_TOL = 1e-7  # switching-time step below which the next is at rounding (quadratic), over the flight [-]
 _MODAL_COND = 1e3  # largest cond(V) of a region's eigenvectors for the modal form of its flow
 _INSTANT = 1e-9  # a segment this short (over the time of flight) at a flight's start or end is its edge
 _REGION_TOL = 1e-9  # a sample this far (over the half gap) on the wrong side of an edge breaks the sequence
@@ -96,8 +97,8 @@ class SegmentFlow:
             forms = {}
             for (k, _), Zr in zip(self.pieces, Z):  # the two stops share A_r
                 if k not in forms:
-                    forms[k] = _modal(Zr[:n, :n], self._balance)
-            self._forms[U] = [_affine_form(forms[k], Zr[:n, n]) for (k, _), Zr in zip(self.pieces, Z)]
+                    forms[k] = modal_form(Zr[:n, :n], self._balance, _MODAL_COND)
+            self._forms[U] = [affine_form(forms[k], Zr[:n, n]) for (k, _), Zr in zip(self.pieces, Z)]
         return Z
 
     def _region_matrices(self, A, B):
@@ -128,22 +129,6 @@ class SegmentFlow:
                                for (_, V, Vi, x_eq), d in zip(self._forms[U], dZ)]
         return self._dforms[U]
 
-    def _region_dU(self, U, r, tau, y):
-        """``d/dU`` of the region flow ``expm(Z_r(U) tau) y`` at fixed ``tau`` and ``y`` (modal form).
-
-        With ``x(s) = x_eq + V e^{Lambda s} c``, ``c = V^-1 (x - x_eq)``:
-        ``dx(tau)/dU = int_0^tau e^{A (tau - s)} (A' x(s) + g') ds = V [phi o (V^-1 (A' x_eq + g')) + (H o G) c]``,
-        ``G = V^-1 A' V``, ``H_jk = (e^{lam_j tau} - e^{lam_k tau}) / (lam_j - lam_k)``,
-        ``phi_j = (e^{lam_j tau} - 1) / lam_j``.
-        """
-        lam, V, Vi, x_eq = self._forms[U][r]
-        G, h = self._derivative_forms(U)[r]
-        ex = np.exp(lam * tau)
-        c = Vi @ (y[:self.n] - x_eq)
-        H = _divided(lam[:, None], lam[None, :], ex[:, None], ex[None, :], tau)
-        phi = _divided(lam, 0.0, ex, 1.0, tau)
-        return (V @ (phi * (Vi @ h) + (H * G) @ c)).real
-
     def _region_flow(self, U, r, tau, y):
         """``(expm(Z_r tau) y, expm(A_r tau))``, in modal form where well conditioned."""
         form = self._forms[U][r]
@@ -152,34 +137,25 @@ class SegmentFlow:
             E = scipy.linalg.expm(self.matrices(U)[r] * tau)
             return E @ y, E[:n, :n]
         lam, V, Vi, x_eq = form
-        Vex = V * np.exp(lam * tau)
+        E = ((V * np.exp(lam * tau)) @ Vi).real
         y_end = np.ones(n + 1)
-        y_end[:n] = x_eq + (Vex @ (Vi @ (y[:n] - x_eq))).real
-        return y_end, (Vex @ Vi).real
+        y_end[:n] = x_eq + E @ (y[:n] - x_eq)
+        return y_end, E
 
     def _switch_time(self, U, r, y, edge, s, tau):
-        """Duration ``s`` [s] from ``y`` in region ``r`` to ``beta = edge`` (scalar Newton), and the state there."""
+        """Duration ``s`` [s] from ``y`` in region ``r`` to ``beta = edge`` (scalar Newton on ``expm``), and
+        ``beta_dot`` there (regions without a modal form; else :meth:`_modal_switch`)."""
         Zr = self.matrices(U)[r]
-        form = self._forms[U][r]
-        if form is not None:
-            lam, V, Vi, x_eq = form
-            w = V[IB] * (Vi @ (y[:self.n] - x_eq))  # beta(t) = beta_eq + Re sum w exp(lam t)
-            wl = w * lam
-            edge = edge - x_eq[IB]
         for _ in range(_INNER_MAX):
-            if form is None:
-                ye = scipy.linalg.expm(Zr * s) @ y
-                g, gd = ye[IB] - edge, float(Zr[IB] @ ye)
-            else:
-                ex = np.exp(lam * s)
-                g, gd = (w @ ex).real - edge, (wl @ ex).real
+            ye = scipy.linalg.expm(Zr * s) @ y
+            g, gd = ye[IB] - edge, float(Zr[IB] @ ye)
             if gd == 0.0:
                 raise SequenceError("tangential switch (grazing)")
             d = -g / gd
             s += d
             if not 0.0 < s < tau:
                 raise SequenceError("a segment vanished or outlasts the flight")
-            if abs(d) <= _INNER_TOL * tau:
+            if abs(d) <= _INNER_TOL * tau:  # quadratic convergence: the step taken leaves an error ~ d^2 / tau
                 return s, gd
         raise SequenceError("switching time did not converge")
 
@@ -237,7 +213,7 @@ class SegmentFlow:
 
         With ``with_dU`` also ``dx_end/dU`` at fixed start and time of flight:
         the sum over the segments of each region flow's airspeed derivative
-        (:meth:`_region_dU`) carried to the end by the later segments'
+        (:meth:`_modal_flow`) carried to the end by the later segments'
         exponentials; the switching times' own dependence on ``U`` adds
         nothing (the vector field is continuous across the edges). None
         where a region has no modal form.
@@ -268,10 +244,12 @@ class SegmentFlow:
             positive, or the crossing runs the wrong way.
         """
         self.matrices(U)
+        forms = self._forms[U]
+        if all(f is not None for f in forms):
+            return self._modal_flow(U, forms, np.asarray(x0, dtype=float), tau, regions, durations, with_dU)
         n = self.n
         y = np.append(np.asarray(x0, dtype=float), 1.0)
         Phi = np.eye(n)
-        dx = np.zeros(n) if with_dU and all(f is not None for f in self._forms[U]) else None
         out = []
         for i, r in enumerate(regions):
             if i < len(regions) - 1:
@@ -283,17 +261,59 @@ class SegmentFlow:
                 s = tau - sum(out)
                 if not s > 0:
                     raise SequenceError("the last segment vanished")
-            if dx is not None:
-                d = self._region_dU(U, r, s, y)
-            y_next, E = self._region_flow(U, r, s, y)
-            if dx is not None:
-                dx = E @ dx + d
-            y = y_next
+            y, E = self._region_flow(U, r, s, y)
             Phi = E @ Phi
             out.append(s)
-        if with_dU:
-            return y[:n], Phi, np.array(out), dx
-        return y[:n], Phi, np.array(out)
+        return (y[:n], Phi, np.array(out)) + ((None,) if with_dU else ())
+
+    def _modal_flow(self, U, forms, x, tau, regions, durations, with_dU):
+        """:meth:`flow` where every region has a modal form (each segment's modes computed once).
+
+        With ``x(s) = x_eq + V e^{Lambda s} c``, ``c = V^-1 (x - x_eq)``, a segment's airspeed derivative is
+        ``int_0^tau e^{A (tau - s)} (A' x(s) + g') ds = V [phi o (V^-1 (A' x_eq + g')) + (H o G) c]``,
+        ``G = V^-1 A' V``, ``H_jk = (e^{lam_j tau} - e^{lam_k tau}) / (lam_j - lam_k)``,
+        ``phi_j = (e^{lam_j tau} - 1) / lam_j``.
+        """
+        Phi, dx, out, last = None, np.zeros(self.n) if with_dU else None, [], len(regions) - 1
+        for i, r in enumerate(regions):
+            lam, V, Vi, x_eq = forms[r]
+            c = Vi @ (x - x_eq)
+            if i < last:
+                s = self._modal_switch(lam, V[IB] * c, self._edge(r, regions[i + 1]) - x_eq[IB],
+                                       float(durations[i]), tau, 1.0 if regions[i + 1] > r else -1.0)
+            else:
+                s = tau - sum(out)
+                if not s > 0:
+                    raise SequenceError("the last segment vanished")
+            ex = np.exp(lam * s)
+            E = ((V * ex) @ Vi).real
+            if dx is not None:
+                G, h = self._derivative_forms(U)[r]
+                H = divided(lam[:, None], lam[None, :], ex[:, None], ex[None, :], s)
+                dx = E @ dx + (V @ (divided(lam, 0.0, ex, 1.0, s) * (Vi @ h) + (H * G) @ c)).real
+            x = x_eq + (V @ (ex * c)).real
+            Phi = E if Phi is None else E @ Phi
+            out.append(s)
+        return (x, Phi, np.array(out)) + ((dx,) if with_dU else ())
+
+    @staticmethod
+    def _modal_switch(lam, w, edge, s, tau, sign):
+        """Root ``s`` [s] of ``Re sum w exp(lam s) = edge`` near the guess ``s`` (scalar Newton), crossed
+        upward (``sign`` +1) or downward (-1)."""
+        W = np.vstack([w, w * lam])  # beta - beta_eq and beta_dot
+        for _ in range(_INNER_MAX):
+            g, gd = (W @ np.exp(lam * s)).real
+            if gd == 0.0:
+                raise SequenceError("tangential switch (grazing)")
+            d = (edge - g) / gd
+            s += d
+            if not 0.0 < s < tau:
+                raise SequenceError("a segment vanished or outlasts the flight")
+            if abs(d) <= _INNER_TOL * tau:  # quadratic convergence: the step taken leaves an error ~ d^2 / tau
+                if sign * gd <= 0:
+                    raise SequenceError("a crossing runs the wrong way")
+                return s
+        raise SequenceError("switching time did not converge")
 
     def samples(self, U: float, x0, regions, durations, dt: float, count: int, rows: int | None = None):
         """States and ``beta_ddot`` at ``k dt``, ``k = 0..count``, along the segments (one product per
@@ -372,49 +392,3 @@ class SegmentFlow:
                 self._rows.clear()
             self._rows[U, r, rows] = np.vstack([V[:rows], V[IBD] * lam]).T.copy()
         return self._rows[U, r, rows]
-
-
-def _modal(A, d):
-    """``(lam, V, V^-1)`` of ``A = V diag(lam) V^-1``, or None where not well conditioned (then ``expm``).
-
-    ``expm(A tau) = V diag(exp(lam tau)) V^-1``: a switching time is a root of
-    a short sum of exponentials, and samples are one product. The
-    eigenvectors are those of the balanced ``D^-1 A D`` (``D = diag(d)``),
-    accepted when their 1-norm condition number is at most ``_MODAL_COND``
-    (true of the ROMs: 5-40). LAPACK's eigenpairs have residuals at rounding
-    (backward stability), so with a bounded condition number the modal form
-    reproduces ``expm`` to a few hundred roundings.
-    """
-    lam, Vb = np.linalg.eig(A * (1.0 / d)[:, None] * d[None, :])  # columns of unit 2-norm
-    try:
-        Vbi = np.linalg.inv(Vb)
-    except np.linalg.LinAlgError:
-        return None
-    cond = np.abs(Vb).sum(axis=0).max() * np.abs(Vbi).sum(axis=0).max()
-    if not cond <= _MODAL_COND:  # also refuses NaN
-        return None
-    return lam, Vb * d[:, None], Vbi / d[None, :]
-
-
-def _affine_form(form, g):
-    """``(lam, V, V^-1, x_eq)`` of the affine flow ``x' = A x + g``: ``x(t) = x_eq + V e^{lam t} V^-1 (x - x_eq)``
-    with the equilibrium ``A x_eq = -g``; None where ``A`` has no modal form, or is singular with ``g != 0``."""
-    if form is None:
-        return None
-    lam, V, Vi = form
-    x_eq = np.zeros(len(lam))
-    if np.any(g):
-        if np.abs(lam).min() < 1e-12 * np.abs(lam).max():
-            return None
-        x_eq = -(V @ ((Vi @ g) / lam)).real
-    return lam, V, Vi, x_eq
-
-
-def _divided(a, b, ea, eb, tau):
-    """``(e^{a tau} - e^{b tau}) / (a - b)`` from ``ea = e^{a tau}``, ``eb = e^{b tau}`` (broadcast);
-    ``tau e^{b tau} (1 + z/2 + z^2/6 + z^3/24)``, ``z = (a - b) tau``, where ``|z| < 1e-3``."""
-    z = (a - b) * tau
-    near = np.abs(z) < 1e-3
-    den = np.where(near, 1.0, a - b)
-    series = tau * eb * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
-    return np.where(near, series, (ea - eb) / den)
