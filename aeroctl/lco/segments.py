@@ -91,6 +91,7 @@ class SegmentFlow:
             Z = self._region_matrices(*self.model.state_matrices(U))
             if len(self._Z) > 16:
                 self._Z.clear()
+                self._forms.clear()
             self._Z[U] = Z
             if self._balance is None:  # one diagonal scaling serves every airspeed
                 self._balance = scipy.linalg.matrix_balance(Z[1][:n, :n], permute=False, separate=True)[1][0]
