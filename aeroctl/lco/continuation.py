@@ -46,7 +46,7 @@ __all__ = ["OrbitBranch", "continue_orbit"]
 
 _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by less than this [half-gaps]
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
-_END_DS = 1e-4  # steps are halved down to this where they pass through an end of the branch [-]
+_END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
 _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
 
 
