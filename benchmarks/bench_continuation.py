@@ -16,6 +16,12 @@ ROM M = 4, gap +/-2.12 deg) in one run, on the same machine and load:
 The ratio to look at is ``speedup`` (sweep time / continuation time), and
 ``speedup_cpu`` (the same in process CPU time, less sensitive to other
 load on a shared machine); the absolute times move with the machine's load.
+
+``figs_9_10`` (with ``--figs-9-10``) adds the paper's other two gaps (1.15
+and 1.83 deg): the sweeps must run again for each gap, while a symmetric
+gap's branches scale exactly (:meth:`OrbitBranch.scaled`), so the one
+continuation serves all three. It is the cost of reproducing Figs. 9-10,
+reported beside the one-gap comparison above, not instead of it.
 ``corrections`` counts the corrector runs per route (segment flow of a known
 switching sequence, or the exact plant where the sequence changed). ``OMP_NUM_THREADS=1`` for both.
 
@@ -51,6 +57,8 @@ def main(argv=None):
     ap.add_argument("--hi", type=float, default=1.05)
     ap.add_argument("--gap-deg", type=float, default=2.12)
     ap.add_argument("--ds-max", type=float, default=0.1, help="largest continuation step (library default 0.1)")
+    ap.add_argument("--figs-9-10", action="store_true",
+                    help="also sweep the gaps 1.15 and 1.83 deg and scale the branches to them")
     ap.add_argument("--t-settle", type=float, default=20.0,
                     help="seed run length [s] (library default 40; 20 s gives the same seed orbits to 1e-12 here)")
     args = ap.parse_args(argv)
@@ -100,7 +108,25 @@ def main(argv=None):
         "speedup_per_point": (t_sweep / (2 * speeds)) / (t_cont / n_points),
         "target_speedup": 10.0,
     }
+    if args.figs_9_10:
+        out["figs_9_10"] = _three_gaps(model, U_f, ratios, t_part, args.gap_deg, found, c_sweep, c_cont)
     print(json.dumps(out, indent=2))
+
+
+def _three_gaps(model, U_f, ratios, t_part, gap_deg, found, c_sweep, c_cont):
+    """The sweeps of the other two gaps of Figs. 9-10 against scaling the branches (CPU seconds)."""
+    others = [g for g in (1.15, 1.83, 2.12) if abs(g - gap_deg) > 1e-9]
+    c0 = time.process_time()
+    for g in others:
+        for d in ("up", "down"):
+            sweep(model, g, ratios, direction=d, U_f=U_f, t_transient=t_part, t_record=t_part)
+    c_more = time.process_time() - c0
+    c0 = time.process_time()
+    scaled = [[b.scaled(g / gap_deg) for b in found.branches] for g in others]
+    c_scale = time.process_time() - c0
+    return {"gaps_deg": [gap_deg] + others, "sweep_cpu_s": c_sweep + c_more, "continuation_cpu_s": c_cont + c_scale,
+            "scaled_branches": sum(len(s) for s in scaled),
+            "speedup_cpu": (c_sweep + c_more) / (c_cont + c_scale)}
 
 
 if __name__ == "__main__":

@@ -2,10 +2,11 @@
 
 The residual is the shooting residual of :mod:`aeroctl.lco.shooting`,
 evaluated on the segment flow of :mod:`aeroctl.lco.segments` along the
-switching sequence of the last orbit (read from an exact simulation of the
-plant); where that sequence no longer holds, the recently seen sequences are
-tried, then the one read at the predicted point, and last the exact plant's
-own residual.
+switching sequence of the last orbit (the exact plant's own switches);
+where a Newton iterate leaves that sequence its own is read and Newton goes
+on; where that fails too, the recently seen sequences are tried, then the
+one read at the predicted point, and last the exact plant, each residual
+the segment flow along that flight's own switches.
 """
 
 from __future__ import annotations
@@ -41,12 +42,13 @@ class Problem:
     """The extended system in scaled variables.
 
     Residuals come from the segment flow (:mod:`aeroctl.lco.segments`) along
-    the switching sequence of the last orbit, read from an exact simulation;
-    where that sequence no longer holds (a sample leaves its segment's
-    region, a segment vanishes, or the exact plant disagrees at a periodic
-    check) the sequences seen lately are tried, then the one read from the
-    exact plant at the predicted point, and last the exact plant's residual;
-    the sequence is then read again at the corrected point.
+    the switching sequence of the last orbit (the exact plant's switches);
+    where that sequence no longer holds (a switching root is lost, a
+    segment vanishes, a sample leaves its segment's region, or the exact
+    plant disagrees at a periodic check) the iterate's own sequence is
+    read, then the sequences seen lately are tried, then the one read at
+    the predicted point, and last the exact plant's residual; the sequence
+    is then read again at the corrected point.
     """
 
     def __init__(self, model, hinge, orbit: PeriodicOrbit, x_scale):

@@ -31,7 +31,7 @@ __all__ = ["BifurcationPoint", "BIFURCATION_TYPES", "events_between"]
 _GRAZE = 1e-5  # a located grazing must bring a turning point this close to an edge [half-gaps]
 _REAL = 1e-9  # |Im mu| below which a multiplier is real
 _ON_CIRCLE = 1e-5  # a located stability change must bring its multiplier this close to the unit circle
-_XTOL = 1e-6  # Brent's tolerance on the arclength, over the bracket [-]
+_XTOL = 1e-6  # location tolerance on the arclength, over the bracket [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
 
 

@@ -211,18 +211,26 @@ def coexistence_intervals(branches) -> list:
 
 
 def stable_stretches(branch: OrbitBranch) -> list:
-    """``(U_lo, U_hi)`` [m/s] of each run of consecutive stable points of a branch.
+    """``(U_lo, U_hi)`` [m/s] of each run of consecutive stable points of a branch, out to the located
+    bifurcations where the run's stability begins and ends (not to its outermost points).
 
     Parameters
     ----------
     branch : OrbitBranch
         A continued branch.
     """
+    edges = {}  # point index -> airspeeds of the stability changes located just before it
+    for b in branch.bifurcations:
+        if b.type != "grazing":
+            edges.setdefault(b.index, []).append(b.U)
     out, run = [], []
-    for o in branch.orbits + [None]:
+    for i, o in enumerate(branch.orbits + [None]):
         if o is not None and o.stable:
+            if not run:
+                run += edges.get(i, [])
             run.append(o.U)
         elif run:
+            run += edges.get(i, [])
             out.append((min(run), max(run)))
             run = []
     return out

@@ -12,11 +12,12 @@ The residual is evaluated on the segment flow of the orbit's switching
 sequence (:mod:`aeroctl.lco.segments`: region exponentials at any airspeed,
 the switching times solved from the edge conditions), which gives the same
 end state and monodromy as the exact plant without building one per
-airspeed; the sequence is read from an exact simulation and the exact plant
-takes over where it changes (:mod:`aeroctl.lco._corrector`). The airspeed
-column ``dF/dU`` is exact on the same flow (the region flows' airspeed
-derivatives from their modal forms, :meth:`SegmentFlow.flow`), a forward
-difference on the exact plant; it only enters the corrector's convergence rate.
+airspeed; the sequence is the exact plant's own switches, read again where
+it changes (:mod:`aeroctl.lco._corrector`). The airspeed column ``dF/dU``
+is exact on the same flow (the region flows' airspeed derivatives from
+their modal forms, :meth:`SegmentFlow.flow`), a forward difference only
+where a region has no modal form; it only enters the corrector's
+convergence rate.
 
 Stability comes from the Floquet multipliers of every point (saltation is
 the identity for this continuous vector field); folds, period doubling,
@@ -26,7 +27,8 @@ points are located by :mod:`aeroctl.lco.bifurcations`.
 Away from folds (airspeed component of the tangent ``>= 0.2``) the
 corrector holds the airspeed at its predicted value (local
 parametrisation, Rheinboldt 1986): no ``dF/dU``. The predictor is the
-secant of the last two points.
+quadratic through the last three points; the secant of the last two is
+the next step's direction and the fold test.
 """
 
 from __future__ import annotations
