@@ -144,8 +144,12 @@ def test_fold_and_end_point_bracket_the_sweep_hysteresis(rom4, U_f, low):
 def test_hysteresis_interval_from_the_branch(rom4, U_f, low):
     free = flutter_speed(rom4.with_(flap_stiffness=0.0)).speed_m_s
     lo, hi = hysteresis_interval([low], free)
-    assert hi == free and lo == min(o.U for o in low.orbits if o.stable)
-    assert 0.15 * U_f < lo < 0.18 * U_f  # between the fold and the Neimark-Sacker point that bound it
+    assert hi == free and lo <= min(o.U for o in low.orbits if o.stable)  # out to the located bound
+    assert 0.15 * U_f < lo < 0.18 * U_f  # between the fold and the lowest stable points
+    at = next(b.orbit for b in low.bifurcations if b.U == lo)  # the bound is a located point of the branch
+    dU = 1e-3 * U_f  # the cycle re-shot from it on either side: stability begins exactly there
+    radius = [shoot(FreeplayPlant(rom4, lo + d, GAP), at.x0, at.period_s).spectral_radius for d in (dU, -dU)]
+    assert radius[0] < 1.0 < radius[1]
 
 
 def test_trace_branches_uses_the_given_executor_and_drops_duplicates(rom4, U_f):
