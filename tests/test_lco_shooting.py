@@ -8,6 +8,7 @@ from freeplay_reference import reference
 
 from aeroctl.freeplay import IB, IBD, FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import cycle_rms, floquet_multipliers, poincare_crossings
+from aeroctl.lco.branches import seed_orbit
 from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
 
 GAP = FreeplayHinge.from_deg(2.12)
@@ -127,3 +128,12 @@ def test_floquet_multipliers_are_section_independent(case):
     assert lower.period_s == pytest.approx(orbit.period_s, rel=1e-10)
     assert np.allclose(np.sort_complex(lower.multipliers), np.sort_complex(orbit.multipliers), atol=1e-8)
     assert math.isclose(lower.rms["beta"], orbit.rms["beta"], rel_tol=1e-9)
+
+
+def test_shooting_from_a_short_run_shortens_a_trial_step_that_chatters(rom4):
+    """From a 10 s run at 9.6797... m/s (0.4 U_f) a damped-Newton trial lands on a flight that chatters on
+    an edge (the propagator refuses it); the step is shortened and shooting reaches the orbit a 40 s run gives."""
+    U = 9.679708782205202  # the airspeed where the chattering trial was found (it needs these exact digits)
+    short, long = (seed_orbit(rom4, GAP, U, t) for t in (10.0, 40.0))
+    assert short.period_s == pytest.approx(long.period_s, rel=1e-10)
+    assert np.abs(short.x0 - long.x0).max() <= 1e-9 * np.abs(long.x0).max()

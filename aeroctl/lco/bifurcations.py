@@ -19,6 +19,7 @@ corrected points along the arclength and located by safeguarded inverse interpol
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -67,7 +68,7 @@ def _tests(mu) -> np.ndarray:
     overflow). Unlike counts of multipliers outside the circle, these do not change where two
     multipliers meet off the circle, nor cancel where two kinds cross within one step.
     """
-    i, j = np.triu_indices(mu.size, 1)
+    i, j = _pairs(mu.size)
     return np.array([_bounded_product(f).real for f in (mu - 1.0, mu + 1.0, mu[i] * mu[j] - 1.0)])
 
 
@@ -121,6 +122,22 @@ def _complex_counts(o) -> tuple:
     return mu.size, int(np.count_nonzero(np.abs(mu) > 1.0))
 
 
+def _orbit_tests(o: PeriodicOrbit) -> np.ndarray:
+    """:func:`_tests` of an orbit's multipliers (each point is the end of one step and the start of the next)."""
+    return _tests_of(np.asarray(o.map_multipliers, dtype=complex).tobytes())
+
+
+@functools.lru_cache(maxsize=4)
+def _tests_of(mu_bytes: bytes) -> np.ndarray:
+    return _tests(np.frombuffer(mu_bytes, dtype=complex))
+
+
+@functools.lru_cache(maxsize=8)
+def _pairs(n: int):
+    """Index pairs ``i < j`` of ``n`` multipliers."""
+    return np.triu_indices(n, 1)
+
+
 def _bounded_product(f):
     return np.prod(f / np.maximum(np.abs(f), 1.0))
 
@@ -155,6 +172,10 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     list of BifurcationPoint
         With ``index`` -1 for a point between the previous point and ``a``, else 0.
     """
+    fold = t_a[-1] * t_b[-1] < 0
+    ta, tb = _orbit_tests(a), _orbit_tests(b)
+    if not fold and a.n_switches == b.n_switches and np.array_equal(np.sign(ta), np.sign(tb)):
+        return []  # nothing changes between the two points (the usual case: no corrected point needed)
     out = []
     s_b = float(t_a @ (v_b - v_a))
     nodes = [(0.0, v_a), (s_b, v_b)] + ([] if v_prev is None else [(float(t_a @ (v_prev - v_a)), v_prev)])
@@ -198,13 +219,11 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         m = complex(mult(o)) if mult is not None else complex(math.nan)
         out.append(BifurcationPoint(type=typ, orbit=o, multiplier=m, index=-1 if s < 0 else 0))
 
-    fold = t_a[-1] * t_b[-1] < 0
     if fold:  # t_U through zero: first guess where the secants' t_U, placed at mid-steps, interpolate to zero
         lo = nodes[-1][0] if v_prev is not None else 0.0
         slope = (t_b[-1] - t_a[-1]) / (0.5 * s_b - 0.5 * lo)
         located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
                 lo=lo, known=[], first=0.5 * lo - t_a[-1] / slope, slope=slope)
-    ta, tb = _tests(a.map_multipliers), _tests(b.map_multipliers)
     for k in np.flatnonzero(np.sign(ta) != np.sign(tb)):
         if k == 0 and fold:  # a real multiplier through +1 at the fold: found above
             continue

@@ -260,8 +260,10 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
         if o_new.edge_margins.max() < _END_MARGIN * prob.hinge.half_width:
             reason = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
             break
-    near = _END_NEAR * prob.hinge.half_width  # a "fold" that barely reaches the stops is the grazing end point
+    near = _END_NEAR * prob.hinge.half_width  # a "fold" that barely reaches the stops is the grazing end point,
     bif = [replace(b, type="grazing") if b.type == "fold" and b.orbit.edge_margins.max() < near else b for b in bif]
+    # and a multiplier +1 there is the neutral family of linear oscillations the branch ends on, not a branch point
+    bif = [b for b in bif if not (b.type == "branch-point" and b.orbit.edge_margins.max() < near)]
     folds = [b.orbit for b in bif if b.type == "fold"]
     bif = [b for b in bif if not (b.type == "branch-point" and any(_same(b.orbit, f) for f in folds))]
     return (orbits, bif, its), reason

@@ -16,8 +16,7 @@ Newton therefore converges quadratically.
 For a symmetric gap without preload the vector field is odd,
 ``f(-x) = -f(x)``; a symmetric cycle satisfies ``phi_{T/2}(x_0) = -x_0`` and is
 found on the *half-period map* (half the work, and its multipliers tell a
-fold (+1) from a symmetry-breaking pitchfork (-1)). Asymmetric and preloaded
-hinges use the full period.
+fold (+1) from a symmetry-breaking pitchfork (-1)). Asymmetric and preloaded hinges use the full period.
 """
 
 from __future__ import annotations
@@ -244,8 +243,11 @@ def shoot(plant: FreeplayPlant, x0, period_s: float, section: str = "upper", hal
             x_new, tau_new = x.copy(), tau + d[IB]
             x_new[np.arange(plant.n) != IB] += d[np.arange(plant.n) != IB]
             if tau_new > 0:
-                F_new, J_new, xe_new, Phi_new = residual(plant, x_new, tau_new, half)
-                err_new = float(np.abs(F_new / scale).max())
+                try:
+                    F_new, J_new, xe_new, Phi_new = residual(plant, x_new, tau_new, half)
+                    err_new = float(np.abs(F_new / scale).max())
+                except RuntimeError:  # the trial flight chatters on an edge (a tangency): a shorter step
+                    err_new = np.inf
                 if err_new < err or err_new <= tol:
                     break
             d *= 0.5
