@@ -301,7 +301,8 @@ class SegmentFlow:
     def _modal_switch(lam, w, edge, s, tau, sign):
         """Root ``s`` [s] of ``Re sum w exp(lam s) = edge`` near the guess ``s`` (scalar Newton), crossed
         upward (``sign`` +1) or downward (-1)."""
-        W = np.vstack([w, w * lam])  # beta - beta_eq and beta_dot
+        W = np.empty((2, w.size), dtype=complex)  # beta - beta_eq and beta_dot
+        W[0], W[1] = w, w * lam
         for _ in range(_INNER_MAX):
             g, gd = (W @ np.exp(lam * s)).real
             if gd == 0.0:
@@ -374,8 +375,9 @@ class SegmentFlow:
                     Y[k:k_end, rows] = block @ Zr[IBD]
                 else:
                     lam, V, Vi, x_eq = form
-                    c = Vi @ (y[:n] - x_eq)
-                    Y[k:k_end] = ((np.exp(np.outer(t[k:k_end] - t0, lam)) * c) @ self._sample_rows(U, r, rows)).real
+                    P = np.empty((k_end - k, n), dtype=complex)  # c e^{lam (t_j - t0)}, one step dt apart:
+                    P[0], P[1:] = np.exp(lam * (t[k] - t0)) * (Vi @ (y[:n] - x_eq)), np.exp(lam * dt)
+                    Y[k:k_end] = (np.cumprod(P, axis=0) @ self._sample_rows(U, r, rows)).real  # (rounding ~ j eps)
                     Y[k:k_end, :rows] += x_eq[:rows]
                 b = Y[k:k_end, IB]
                 if (r != 2 and b.max() > (hi if r == 1 else self.hinge.delta_lo + self._tol)) or \
