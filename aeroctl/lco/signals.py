@@ -48,7 +48,12 @@ def _upward(t, g, d):
 
 def _hermite_roots(t0, h, a, b, g1, d1):
     """Times [s] of the root on each interval of the cubic Hermite interpolant through ``a`` (slope ``b``
-    per interval) and ``g1`` (slope ``d1``), ``a < 0 <= g1``; every interval on its own.
+    per interval) and ``g1`` (slope ``d1``), ``a < 0 <= g1``; every interval on its own."""
+    return t0 + _hermite_fraction(a, b, g1, d1) * h
+
+
+def _hermite_fraction(a, b, g1, d1):
+    """Root ``s`` in ``[0, 1]`` of each cubic of :func:`_hermite_roots`, as a fraction of its interval.
 
     Safeguarded Newton from the chord's root, all intervals at once: a step
     leaving the bracket ``p(lo) < 0 <= p(hi)`` is replaced by bisection, so
@@ -67,7 +72,7 @@ def _hermite_roots(t0, h, a, b, g1, d1):
         s = s_new
         if done:
             break
-    return t0 + s * h
+    return s
 
 
 def hermite(t, v, d, tq):
@@ -163,17 +168,16 @@ def sampled_signals(t, X, acc, hinge, period_s: float):
     else:
         for name, (i, j) in _DOF.items():
             rms[name], mean[name] = cycle_rms(t, X[i], X[j], 0.0, t_b)
-    rate = X[IBD]
-    maxima, minima = _upward(t, -rate, -acc), _upward(t, rate, acc)  # beta_dot from + to -, and from - to +
-    turns = _hermite_roots(*(np.concatenate(pair) for pair in zip(maxima, minima)))  # both at once
+    rate, beta = X[IBD], X[IB]
+    down, up = ((rate[:-1] > 0) & (rate[1:] <= 0)), ((rate[:-1] < 0) & (rate[1:] >= 0))
+    i = np.concatenate([np.flatnonzero(down), np.flatnonzero(up)])  # maxima of beta, then minima
+    sgn = np.where(down[i], -1.0, 1.0)  # beta_dot (times sgn) rises through zero in each interval
+    h = t[i + 1] - t[i]
+    s = _hermite_fraction(sgn * rate[i], sgn * acc[i] * h, sgn * rate[i + 1], sgn * acc[i + 1] * h)
+    b_turn = ((2 * s - 3) * s * s + 1) * beta[i] + ((s - 2) * s + 1) * s * h * rate[i] + \
+        (3 - 2 * s) * s * s * beta[i + 1] + (s - 1) * s * s * h * rate[i + 1]  # cubic Hermite of beta there
     lo, hi = hinge.delta_lo, hinge.delta_hi
-
-    def nearer_edge(b):
-        return np.where(np.abs(b - hi) <= np.abs(b - lo), hi, lo)
-
-    b_turn = hermite(t, X[IB], rate, turns)
-    b_max, b_min = b_turn[:maxima[0].size], b_turn[maxima[0].size:]
-    margins = np.concatenate([b_max - nearer_edge(b_max), nearer_edge(b_min) - b_min])
+    margins = -sgn * (b_turn - np.where(np.abs(b_turn - hi) <= np.abs(b_turn - lo), hi, lo))  # to the nearer edge
     side = np.sign(X[IB, 1:-1] - np.array([[lo], [hi]]))  # x0 itself may sit on an edge: the closing
     n_switches = int(np.count_nonzero(side != np.roll(side, -1, axis=1)))  # step (last -> first) counts its crossing
     return rms, mean, margins, n_switches
