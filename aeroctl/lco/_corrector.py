@@ -257,7 +257,7 @@ class Problem:
     def _newton(self, v_pred, t_dir, v_base, s_target, tol, max_iter):
         """Newton from ``v_pred``; returns ``(v, x_end, Phi, iterations)``.
 
-        Where the branch is steep in airspeed (``|t_U| >= 0.3``) the airspeed
+        Where the branch is steep in airspeed (``|t_U| >= 0.2``) the airspeed
         is held at the predicted value (local parametrisation: one plant per
         point, no ``dF/dU``); elsewhere, near folds, the pseudo-arclength
         condition ``t . (v - v_base) = s_target`` closes the system, with
