@@ -199,6 +199,26 @@ def test_transition_matrix_equals_finite_differences_of_reference(rom4):
         assert np.abs(Phi[:, i] - fd).max() < 1e-5 * np.abs(fd).max()
 
 
+def test_switching_sequence_times_are_where_the_reference_reaches_the_edges(rom4):
+    """The regions a flight passes through and its switching times, against the independent event-located
+    integration: as many switches, and at each reported time the reference's beta is on the edge between
+    the two regions."""
+    plant = FreeplayPlant(rom4, U_HIGH, GAP)
+    x0 = plant.simulate(edge_initial_state(rom4, GAP), 3.0).final_state
+    T = 0.2
+    x_end, regions, times = plant.switching_sequence(x0, T)
+    assert np.array_equal(x_end, plant.transition(x0, T)[0])
+    ref_end, n_sw = reference(rom4, U_HIGH, GAP, x0, np.array([0.0, T]))
+    assert len(times) == n_sw >= 3 and len(regions) == n_sw + 1
+    assert np.abs(x_end - ref_end[:, -1]).max() < 1e-9 * np.abs(ref_end).max()
+    assert np.all(np.diff(times) > 0) and 0 < times[0] and times[-1] < T
+    ref = reference(rom4, U_HIGH, GAP, x0, np.r_[0.0, times])[0]
+    for k, (r_from, r_to) in enumerate(zip(regions[:-1], regions[1:])):
+        assert abs(r_from - r_to) == 1  # adjacent regions: one edge at a time
+        edge = GAP.delta_hi if 2 in (r_from, r_to) else GAP.delta_lo
+        assert ref[2, k + 1] == pytest.approx(edge, abs=1e-9 * GAP.half_width)
+
+
 def test_nlsys_has_linear_signal_names_and_agrees(rom4):
     plant = FreeplayPlant(rom4, 12.1, GAP)
     sys = plant.to_nlsys()

@@ -69,51 +69,89 @@ def _tests(mu) -> np.ndarray:
     multipliers meet off the circle, nor cancel where two kinds cross within one step.
     """
     i, j = _pairs(mu.size)
-    return np.array([_bounded_product(f).real for f in (mu - 1.0, mu + 1.0, mu[i] * mu[j] - 1.0)])
+    with np.errstate(over="ignore", invalid="ignore"):
+        pair = mu[i] * mu[j]
+    big = ~(np.abs(pair) <= 1e100)  # there (mu_i mu_j - 1) / |mu_i mu_j - 1| is the product's phase to rounding
+    factors = [_bounded(mu - 1.0), _bounded(mu + 1.0), _bounded(np.where(big, 0.0, pair) - 1.0)]
+    if big.any():
+        factors[2] = np.where(big, (mu[i] / np.abs(mu[i])) * (mu[j] / np.abs(mu[j])), factors[2])
+    return np.array([np.prod(f).real for f in factors])
 
 
 def _root(g, lo, hi, xtol, known, first=None, slope=None, max_iter=24):
     """Root of ``g`` on ``[lo, hi]`` from the exact values ``known`` [(s, g(s))] and an optional first guess.
 
-    Inverse quadratic interpolation through the three values nearest zero
-    (secant through two; Newton with ``slope`` from one), kept inside the
-    tightest bracket of values of opposite sign (else bisection), stopping
-    when an estimate moves less than ``xtol`` (superlinear: the last
-    evaluated point is then within about ``xtol`` of the root). Every value
-    costs a corrected point, so no more are asked for than these steps need.
+    Inverse quadratic interpolation through the three latest values (secant
+    through two; Newton with ``slope`` from one), replaced by bisection where
+    it falls outside the tightest bracket of values of opposite sign or that
+    bracket has not halved in two steps. Once an
+    estimate moves less than ``xtol``, one value ``2 xtol`` beyond it
+    confirms the sign change (the estimates can creep towards a bracket's
+    end). Returns the evaluated point nearer the root, so its corrected
+    orbit is at hand; every value costs a corrected point, so no more are
+    asked for than these steps need.
     """
     pts = list(known)
-    s = _next(pts, lo, hi, slope) if first is None else first
+    widths = [hi - lo]
+    s = _next(pts, lo, hi, slope, widths) if first is None else first
     for _ in range(max_iter):
         s = min(max(s, lo), hi)
         gs = g(s)
         if gs == 0.0:
             return s
         pts.append((s, gs))
-        s_new = _next(pts, lo, hi, slope)
+        s_new = _next(pts, lo, hi, slope, widths)
         if abs(s_new - s) <= xtol:
-            return s
+            s_c = min(max(s + math.copysign(2.0 * xtol, s_new - s if s_new != s else _toward(pts, s)), lo), hi)
+            g_c = g(s_c)
+            pts.append((s_c, g_c))
+            if g_c == 0.0 or np.sign(g_c) != np.sign(gs):
+                return s_c if abs(g_c) < abs(gs) else s
+            s_new = _next(pts, lo, hi, slope, widths)
         s = s_new
     raise RuntimeError("root not located")
 
 
-def _next(pts, lo, hi, slope):
-    """Next estimate of :func:`_root`."""
+def _bracket(pts, lo, hi):
+    """The tightest pair of points with values of opposite sign, ``(s_neg, s_pos)``, or None."""
     neg, pos = [p[0] for p in pts if p[1] < 0], [p[0] for p in pts if p[1] > 0]
-    b_lo, b_hi = lo, hi
-    if neg and pos:
-        b_lo, b_hi = sorted(min(((n, q) for n in neg for q in pos), key=lambda nq: abs(nq[0] - nq[1])))
-    near = sorted(pts, key=lambda p: abs(p[1]))[:3]
-    if len(near) == 1:
-        s_new = near[0][0] - near[0][1] / slope
-    elif len(near) == 3 and len({p[1] for p in near}) == 3:  # Lagrange in g, at g = 0
-        (s0, g0), (s1, g1), (s2, g2) = near
+    if not (neg and pos):
+        return None
+    return min(((n, q) for n in neg for q in pos), key=lambda nq: abs(nq[0] - nq[1]))
+
+
+def _toward(pts, s):
+    """The direction from ``s`` to the other end of the bracket (+1 or -1)."""
+    b = _bracket(pts, -math.inf, math.inf)
+    if b is None:
+        return 1.0
+    other = b[1] if abs(b[0] - s) <= abs(b[1] - s) else b[0]
+    return 1.0 if other > s else -1.0
+
+
+def _next(pts, lo, hi, slope, widths):
+    """Next estimate of :func:`_root` (``widths``: the bracket's widths so far, appended to)."""
+    b = _bracket(pts, lo, hi)
+    if b is None:  # no sign change yet: interpolate (or Newton from one value) and stay in [lo, hi]
+        near = sorted(pts, key=lambda p: abs(p[1]))[:2]
+        if len(near) == 1:
+            s_new = near[0][0] - near[0][1] / slope
+        else:
+            (s0, g0), (s1, g1) = near
+            s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (s0 + s1)
+        return min(max(s_new, lo), hi)
+    b_lo, b_hi = sorted(b)
+    widths.append(b_hi - b_lo)
+    use = pts[-3:] if len({p[1] for p in pts[-3:]}) == 3 else pts[-2:]  # the latest values
+    if len(use) == 3:  # Lagrange in g, at g = 0
+        (s0, g0), (s1, g1), (s2, g2) = use
         s_new = (s0 * g1 * g2 / ((g0 - g1) * (g0 - g2)) + s1 * g0 * g2 / ((g1 - g0) * (g1 - g2)) +
                  s2 * g0 * g1 / ((g2 - g0) * (g2 - g1)))
     else:
-        (s0, g0), (s1, g1) = near[:2]
-        s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (s0 + s1)
-    return s_new if b_lo < s_new < b_hi else (0.5 * (b_lo + b_hi) if neg and pos else min(max(s_new, lo), hi))
+        (s0, g0), (s1, g1) = use
+        s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (b_lo + b_hi)
+    stalled = len(widths) > 3 and widths[-1] > 0.5 * widths[-3]
+    return s_new if b_lo < s_new < b_hi and not stalled else 0.5 * (b_lo + b_hi)
 
 
 def _complex_counts(o) -> tuple:
@@ -138,8 +176,9 @@ def _pairs(n: int):
     return np.triu_indices(n, 1)
 
 
-def _bounded_product(f):
-    return np.prod(f / np.maximum(np.abs(f), 1.0))
+def _bounded(f):
+    """``f / max(1, |f|)``: the same sign and roots, modulus at most 1."""
+    return f / np.maximum(np.abs(f), 1.0)
 
 
 def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t_a, t_b, tol):
