@@ -233,7 +233,12 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
 
     def at(s):
         if s not in corrected:
-            corrected[s] = prob.correct(guess(s), t_a, v_a, s, tol, 12)
+            start = guess(s)
+            if corrected:  # a point corrected nearer than the interpolant's nodes: start from it along t_a
+                s_near = min(corrected, key=lambda q: abs(q - s))
+                if abs(s_near - s) < min(abs(q - s) for q, _ in nodes):
+                    start = corrected[s_near][0] + (s - s_near) * t_a
+            corrected[s] = prob.correct(start, t_a, v_a, s, tol, 12)
         return corrected[s]
 
     ends = {0.0: a, s_b: b}  # the two points are known there
