@@ -6,6 +6,7 @@ number instead of one computed by the code under test. Each is checked against
 the code, to a tight tolerance, by one test in tests/test_flutter.py.
 """
 
+import concurrent.futures
 import os
 
 import matplotlib
@@ -68,3 +69,17 @@ def U_f():
 def U_f_peters():
     """Linear flutter speed of the default full Peters model [m/s] (pinned :data:`U_F_PETERS`)."""
     return U_F_PETERS
+
+
+@pytest.fixture
+def counting_executor():
+    """A thread-pool executor class that counts the jobs submitted to it (``.submitted``)."""
+
+    class Counting(concurrent.futures.ThreadPoolExecutor):
+        submitted = 0
+
+        def submit(self, *args, **kwargs):
+            Counting.submitted += 1
+            return super().submit(*args, **kwargs)
+
+    return Counting

@@ -1,8 +1,6 @@
 """Branches of limit cycles by continuation: stability changes where the multipliers say, folds,
 agreement with time simulation, gap scaling, bad input."""
 
-import concurrent.futures
-
 import numpy as np
 import pytest
 
@@ -152,14 +150,8 @@ def test_hysteresis_interval_from_the_branch(rom4, U_f, low):
     assert radius[0] < 1.0 < radius[1]
 
 
-def test_trace_branches_uses_the_given_executor_and_drops_duplicates(rom4, U_f):
-    class Counting(concurrent.futures.ThreadPoolExecutor):
-        submitted = 0
-
-        def submit(self, *args, **kwargs):
-            Counting.submitted += 1
-            return super().submit(*args, **kwargs)
-
+def test_trace_branches_uses_the_given_executor_and_drops_duplicates(rom4, U_f, counting_executor):
+    Counting = counting_executor
     seeds = [0.68 * U_f, 0.72 * U_f, 0.13 * U_f]  # two on one branch, one that decays
     with Counting(max_workers=2) as ex:
         found = trace_branches(rom4, GAP, seeds, 0.1 * U_f, 0.8 * U_f, executor=ex, t_settle=20.0,

@@ -1,6 +1,5 @@
 """Limit-cycle metrics, regime classification and the paper's sequence of regimes."""
 
-import concurrent.futures
 import math
 
 import numpy as np
@@ -95,14 +94,8 @@ def test_sweep_amplitudes_scale_with_the_gap(rom4, U_f):
     assert a.regimes == b.regimes
 
 
-def test_bifurcation_uses_the_given_executor(rom4, U_f):
-    class Counting(concurrent.futures.ThreadPoolExecutor):
-        submitted = 0
-
-        def submit(self, *args, **kwargs):
-            Counting.submitted += 1
-            return super().submit(*args, **kwargs)
-
+def test_bifurcation_uses_the_given_executor(rom4, U_f, counting_executor):
+    Counting = counting_executor
     with Counting(max_workers=2) as ex:
         branches = bifurcation(rom4, [2.12], [0.3, 0.6], executor=ex, U_f=U_f,
                                t_transient=4.0, t_record=4.0)

@@ -95,6 +95,8 @@ def test_a_wrong_sequence_is_refused(rom4, U_f):
         flow.flow(orbit.U, orbit.x0, tau, (1, 2) + tuple(regions[1:]), [durations[0]] + list(durations))
     with pytest.raises(ValueError, match="nonzero gap"):
         SegmentFlow(rom4, FreeplayHinge.linear())
+    with pytest.raises(ValueError, match="one more entry"):  # the regions and the switching times disagree
+        SegmentFlow.from_switches((1, 2), [0.1, 0.2], tau)
 
 
 def test_continued_points_are_periodic_on_the_exact_plant(rom4, U_f):

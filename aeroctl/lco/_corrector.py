@@ -97,15 +97,21 @@ class Problem:
         The plant's own crossings (:meth:`SegmentFlow.from_switches`), accepted
         where the segment flow along them ends where the plant does.
         """
+        exact = self._exact_flight(x, tau, U)
+        self.seq = None if exact is None else exact[0]
+
+    def _exact_flight(self, x, tau, U, with_dU=False):
+        """``((regions, durations), (x_end, Phi, durations[, dx/dU]))``: the segment flow along the exact
+        plant's own switches of this flight, or None where it does not end where the plant does."""
         x_exact, regions, times = self.plant(U).switching_sequence(x, tau)
-        self.seq = None
         try:
             regions, durations = SegmentFlow.from_switches(regions, times, tau)
-            x_end, _, durations = self.segments.flow(U, x, tau, regions, durations)
+            out = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)
         except SequenceError:
-            return
-        if np.abs((x_end - x_exact) / self.s[:self.n]).max() < _SAME_FLOW:
-            self.seq = (regions, durations)
+            return None
+        if not np.abs((out[0] - x_exact) / self.s[:self.n]).max() < _SAME_FLOW:
+            return None
+        return (regions, out[2]), out
 
     def unpack(self, v):
         """``(x0 [SI], tau [s], U [m/s])`` of the scaled unknowns ``v``."""
@@ -133,15 +139,10 @@ class Problem:
         ``dF/dU``); only where they do not is the plant's transition used.
         """
         if not self.fast or self.seq is None:
-            plant = self.plant(U)
-            x_exact, regions, times = plant.switching_sequence(x, tau)
-            try:
-                regions, durations = SegmentFlow.from_switches(regions, times, tau)
-                x_end, Phi, durations, *dU = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)
-            except SequenceError:
-                return residual(plant, x, tau, self.half) + (None,)
-            if np.abs((x_end - x_exact) / self.s[:self.n]).max() >= _SAME_FLOW:
-                return residual(plant, x, tau, self.half) + (None,)
+            exact = self._exact_flight(x, tau, U, with_dU)
+            if exact is None:
+                return residual(self.plant(U), x, tau, self.half) + (None,)
+            x_end, Phi, durations, *dU = exact[1]
         else:
             regions, durations = self.seq
             x_end, Phi, durations, *dU = self.segments.flow(U, x, tau, regions, durations, with_dU=with_dU)

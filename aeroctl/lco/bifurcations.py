@@ -112,7 +112,7 @@ def _root(g, lo, hi, xtol, known, first=None, slope=None, max_iter=24):
     raise RuntimeError("root not located")
 
 
-def _bracket(pts, lo, hi):
+def _bracket(pts):
     """The tightest pair of points with values of opposite sign, ``(s_neg, s_pos)``, or None."""
     neg, pos = [p[0] for p in pts if p[1] < 0], [p[0] for p in pts if p[1] > 0]
     if not (neg and pos):
@@ -122,7 +122,7 @@ def _bracket(pts, lo, hi):
 
 def _toward(pts, s):
     """The direction from ``s`` to the other end of the bracket (+1 or -1)."""
-    b = _bracket(pts, -math.inf, math.inf)
+    b = _bracket(pts)
     if b is None:
         return 1.0
     other = b[1] if abs(b[0] - s) <= abs(b[1] - s) else b[0]
@@ -131,7 +131,7 @@ def _toward(pts, s):
 
 def _next(pts, lo, hi, slope, widths):
     """Next estimate of :func:`_root` (``widths``: the bracket's widths so far, appended to)."""
-    b = _bracket(pts, lo, hi)
+    b = _bracket(pts)
     if b is None:  # no sign change yet: interpolate (or Newton from one value) and stay in [lo, hi]
         near = sorted(pts, key=lambda p: abs(p[1]))[:2]
         if len(near) == 1:

@@ -198,9 +198,13 @@ class SegmentFlow:
 
         Raises
         ------
+        ValueError
+            ``regions`` is not one longer than ``times``.
         SequenceError
             No segment is left.
         """
+        if len(regions) != len(times) + 1:
+            raise ValueError(f"regions must hold one more entry than times, got {len(regions)} and {len(times)}")
         durations = np.diff(np.r_[0.0, np.asarray(times, dtype=float), tau])
         keep = np.ones(len(regions), dtype=bool)
         keep[0] &= durations[0] > _INSTANT * tau
