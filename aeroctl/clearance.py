@@ -23,7 +23,7 @@ from aeroctl.flap_controller import FlapController
 from aeroctl.loop import DigitalLoop
 from aeroctl.margins import loop_margins, min_damping
 from aeroctl.model import AeroelasticModel
-from aeroctl.sampled import closed_loop_poles, is_stable
+from aeroctl.sampled import closed_loop_poles, is_stable, resolve_loop
 
 __all__ = ["REQUIREMENTS", "DAMPING_FLOOR", "MARGIN_BAND", "KEY_RATIOS", "clearance", "stable_ranges",
            "sampled_first_loss", "requirement_check"]
@@ -109,14 +109,16 @@ def sampled_first_loss(controller: FlapController, nu_grid=tuple(i / 10 for i in
     Returns
     -------
     dict
-        ``per_nu`` ({nu: speed}; ``U_min`` if unstable there, ``U_max`` if
-        stable throughout) and ``worst_m_s`` (the minimum).
+        ``per_nu`` ({nu: speed}; ``U_min`` if unstable there, ``inf`` if
+        stable up to ``U_max``, as :func:`aeroctl.feedback.first_loss_speed`
+        for the continuous loop) and ``worst_m_s`` (the minimum).
     """
     per = {}
     for nu in nu_grid:
         r = stable_ranges(controller, controller.model.with_(flap_stiffness=float(nu)), U_min=U_min, U_max=U_max,
                           dU=dU, damping_floor=0.0)
-        per[float(nu)] = float(U_min) if not r or r[0][0] > U_min else float(r[0][1])
+        per[float(nu)] = (float(U_min) if not r or r[0][0] > U_min else
+                          math.inf if r[0][1] >= U_max else float(r[0][1]))
     return {"per_nu": per, "worst_m_s": min(per.values())}
 
 
@@ -156,7 +158,7 @@ def clearance(controller: FlapController, speeds, model: AeroelasticModel | None
     speeds = [check_positive("speed", u) for u in speeds]
     if not speeds:
         raise ValueError("speeds must hold at least one airspeed")
-    loop = (controller.loop or DigitalLoop()) if loop is None else loop
+    loop = resolve_loop(controller, loop)
     model0 = model.with_(flap_stiffness=0.0)
     rows = []
     for U in speeds:

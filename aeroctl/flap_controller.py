@@ -147,11 +147,10 @@ class FlapController:
             sys = control.ss(A, B, C, D, *(() if dt is None else (dt,)), inputs=meta["inputs"],
                              outputs=["hinge_moment"], name=meta["kind"])
             loop = None if meta.get("loop") is None else DigitalLoop.from_dict(meta["loop"])
-            model = _model_from_dict(meta["model"])
+            return cls(sys=sys, kind=meta["kind"], design_speed_m_s=float(meta["design_speed_m_s"]),
+                       model=_model_from_dict(meta["model"]), info=meta["info"], loop=loop)
         except (KeyError, OSError, ValueError, TypeError) as exc:
             raise ValueError(f"{path}: not a controller file ({exc})") from None
-        return cls(sys=sys, kind=meta["kind"], design_speed_m_s=float(meta["design_speed_m_s"]), model=model,
-                   info=meta["info"], loop=loop)
 
 
 def _model_to_dict(model: AeroelasticModel) -> dict:

@@ -41,6 +41,7 @@ from aeroctl.sampled import (
     closed_loop_poles,
     damping_ratios,
     is_stable,
+    resolve_loop,
 )
 
 __all__ = ["loop_margins", "siso_margins", "delay_margin", "min_damping"]
@@ -121,7 +122,7 @@ def loop_margins(controller: FlapController, U: float, model: AeroelasticModel |
         nominal loop is unstable.
     """
     U = check_positive("U", U)
-    loop = (controller.loop or DigitalLoop()) if loop is None else loop
+    loop = resolve_loop(controller, loop)
     poles = closed_loop_poles(controller, U, model, loop)
     zeta = damping_ratios(poles, loop.Ts)
     out = {"U_m_s": U, "stable": is_stable(poles, loop.Ts), "min_damping_ratio": float(zeta.min())}
@@ -170,7 +171,7 @@ def delay_margin(controller: FlapController, U: float, model: AeroelasticModel |
     float
         Delay margin [s]; inf if none is found in the searched range.
     """
-    loop = (controller.loop or DigitalLoop()) if loop is None else loop
+    loop = resolve_loop(controller, loop)
     if loop.is_continuous:
         raise ValueError("delay_margin resamples a sampled loop; give a loop with Ts > 0")
     if estimate is not None and not math.isfinite(estimate):
@@ -264,5 +265,5 @@ def min_damping(controller: FlapController, U: float, model: AeroelasticModel | 
     loop : DigitalLoop, optional
         Loop (default: the controller's).
     """
-    loop = (controller.loop or DigitalLoop()) if loop is None else loop
+    loop = resolve_loop(controller, loop)
     return float(damping_ratios(closed_loop_poles(controller, check_positive("U", U), model, loop), loop.Ts).min())

@@ -36,8 +36,8 @@ from aeroctl.loop import DigitalLoop
 from aeroctl.lti import to_statespace
 from aeroctl.model import AeroelasticModel
 
-__all__ = ["modal_equivalent", "sampled_plant", "sampled_controller", "interconnect", "closed_loop_matrix",
-           "closed_loop_poles", "pitch_command", "broken_loop", "damping_ratios", "is_stable"]
+__all__ = ["resolve_loop", "modal_equivalent", "sampled_plant", "sampled_controller", "interconnect",
+           "closed_loop_matrix", "closed_loop_poles", "pitch_command", "broken_loop", "damping_ratios", "is_stable"]
 
 
 @functools.lru_cache(maxsize=32)
@@ -95,6 +95,8 @@ def sampled_plant(model: AeroelasticModel, U: float, loop: DigitalLoop, outputs=
         raise TypeError(f"loop must be a DigitalLoop, got {type(loop).__name__}")
     U = check_positive("U", U)
     outputs = list(loop.sensors if outputs is None else outputs)
+    if not isinstance(model, AeroelasticModel):
+        raise TypeError(f"model must be an AeroelasticModel, got {type(model).__name__}")
     structural = set(model.structural_state_names)
     full = any(s not in structural for s in outputs)
     plant = to_statespace(model if full else modal_equivalent(model), U, gust=True, aero_outputs=full)
@@ -124,7 +126,22 @@ def sampled_controller(controller: FlapController, loop: DigitalLoop) -> control
     return control.c2d(sys, loop.Ts, method="zoh")
 
 
-def _loop_of(controller, loop):
+def resolve_loop(controller, loop=None) -> DigitalLoop:
+    """The loop an analysis of ``controller`` runs in: ``loop`` if given, else the controller's own, else
+    the default :class:`DigitalLoop`.
+
+    Parameters
+    ----------
+    controller : FlapController
+        The controller.
+    loop : DigitalLoop, optional
+        An explicit loop.
+
+    Raises
+    ------
+    TypeError
+        ``controller`` is not a FlapController or ``loop`` not a DigitalLoop.
+    """
     if not isinstance(controller, FlapController):
         raise TypeError(f"controller must be a FlapController, got {type(controller).__name__}")
     loop = (controller.loop or DigitalLoop()) if loop is None else loop
@@ -206,7 +223,7 @@ def closed_loop_matrix(controller: FlapController, U: float, model: AeroelasticM
     ndarray
         Discrete (``x_{k+1} = A_cl x_k``) or, for ``Ts = 0``, continuous state matrix.
     """
-    loop = _loop_of(controller, loop)
+    loop = resolve_loop(controller, loop)
     model = controller.model if model is None else model
     P = sampled_plant(model, U, loop, outputs=_signals(controller), extra_delay=extra_delay)
     return interconnect(controller, P, loop)[0]
@@ -256,7 +273,7 @@ def broken_loop(controller: FlapController, U: float, model: AeroelasticModel | 
         SISO, input ``hinge_moment_test``, output ``loop_return``; discrete
         (``dt = Ts``) or continuous.
     """
-    loop = _loop_of(controller, loop)
+    loop = resolve_loop(controller, loop)
     model = controller.model if model is None else model
     P = sampled_plant(model, U, loop, outputs=_signals(controller))
     K, By, Ba, Dy = _parts(controller, P, loop)
@@ -330,7 +347,7 @@ def pitch_command(controller: FlapController, U: float, model: AeroelasticModel 
         ``t`` [s], ``u`` the command at each sample [N m/m], ``alpha`` [rad]
         and ``peak_Nm_per_m`` (largest ``|u|``).
     """
-    loop = _loop_of(controller, loop)
+    loop = resolve_loop(controller, loop)
     if loop.is_continuous:
         raise ValueError("pitch_command runs a sampled loop; for Ts = 0 use aeroctl.feedback.pitch_response")
     model = controller.model if model is None else model

@@ -29,7 +29,7 @@ from aeroctl.gusts import dryden_filter
 from aeroctl.loop import DigitalLoop
 from aeroctl.lti import to_statespace
 from aeroctl.model import AeroelasticModel
-from aeroctl.sampled import interconnect, modal_equivalent
+from aeroctl.sampled import interconnect, is_stable, modal_equivalent
 
 __all__ = ["gust_plant", "turbulence_rms"]
 
@@ -127,11 +127,10 @@ def turbulence_rms(controller: FlapController | None, U: float, sigma: float = 1
     else:
         A, B_n, c_u = interconnect(controller, P, loop)
     n = A.shape[0]
+    stable = is_stable(np.linalg.eigvals(A), loop.Ts)
     if loop.is_continuous:
-        stable = bool(np.all(np.linalg.eigvals(A).real < 0))
         W = B_n @ B_n.T
     else:
-        stable = bool(np.all(np.abs(np.linalg.eigvals(A)) < 1))
         W = np.zeros((n, n))
         W[:n_c, :n_c] = _van_loan(cont.A, cont.B[:, 1:], loop.Ts)
     out = {"U_m_s": U, "stable": stable, "sigma_m_s": float(sigma), "length_scale_m": float(length_scale),

@@ -6,12 +6,14 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from aeroctl.clearance import sampled_first_loss
+from aeroctl.controllers import design_lqr
 from aeroctl.controllers.digital import design_clearance_lqg
 from aeroctl.controllers.reduce import reduce_controller, smallest_order
 from aeroctl.controllers.schedule import design_scheduled_lqg, frozen_clearance, ramp_response
+from aeroctl.feedback import first_loss_speed
 from aeroctl.loop import DigitalLoop
 from aeroctl.model import AeroelasticModel
-from aeroctl.sampled import closed_loop_poles
 from aeroctl.turbulence import gust_plant, turbulence_rms
 
 MODEL = AeroelasticModel()
@@ -35,21 +37,21 @@ def test_reduced_controller_error_is_within_the_hankel_bound(dlqg):
     assert red.sys.nstates == 8 and red.is_discrete and red.inputs == dlqg.inputs
     w = np.linspace(1e-2, math.pi / dlqg.sys.dt, 3000)
     err = _freq(dlqg.sys, w) - _freq(red.sys, w)
-    err[:, 0, -1] = 0.0  # the applied-command feedthrough is reset to zero by construction
+    err -= dlqg.sys.D - red.sys.D  # only a changed feedthrough (the applied command's, reset) is outside the bound
     peak = max(np.linalg.norm(e, 2) for e in err)
     assert peak <= red.info["truncation_error_bound"] * (1 + 1e-6)
 
 
-def test_smallest_order_is_the_edge_of_the_passing_orders(dlqg):
-    def stable_at_three_speeds(c):
-        return all(np.abs(closed_loop_poles(c, r * U_F)).max() < 1 for r in (0.3, 1.0, 1.2))
-
-    found = smallest_order(dlqg, stable_at_three_speeds, orders=range(4, 12))
-    r = found["order"]
-    assert r is not None and stable_at_three_speeds(found["controller"])
-    assert all(found["tried"][o] is True for o in range(r, 12))
-    if r > 4:
-        assert found["tried"][r - 1] is not True
+def test_smallest_order_is_the_bottom_of_the_unbroken_run_of_passes_from_the_top(dlqg):
+    """Predicates with known answers: every order from 7 passes -> 7; all but order 9 pass -> 10 (the run from
+    the top breaks at 9, although 4-8 would pass); none passes -> None and the full controller."""
+    orders = range(4, 12)
+    found = smallest_order(dlqg, lambda c: c.sys.nstates >= 7, orders=orders)
+    assert found["order"] == 7 and found["controller"].sys.nstates == 7
+    assert found["tried"] == {o: o >= 7 for o in range(6, 12)}  # stops at the first failure
+    assert smallest_order(dlqg, lambda c: c.sys.nstates != 9, orders=orders)["order"] == 10
+    none = smallest_order(dlqg, lambda c: False, orders=orders)
+    assert none["order"] is None and none["controller"] is dlqg
 
 
 def test_schedule_interpolates_between_members():
@@ -99,3 +101,11 @@ def test_closed_loop_turbulence_rms_against_a_monte_carlo_run(dlqg):
     rms = turbulence_rms(dlqg, U, 0.2, 2.0)["rms"]
     keep = run.t > 5.0
     assert np.sqrt(np.mean(run.x[1, keep] ** 2)) == pytest.approx(rms["alpha_rad"], rel=0.15)
+
+
+def test_sampled_first_loss_reads_like_the_continuous_one(dlqg):
+    """Stable up to the sweep's end is ``inf`` in both analyses (not the end of the sweep)."""
+    U_max = 0.5 * U_F  # well below flutter: every nu is stable throughout
+    sampled = sampled_first_loss(dlqg, nu_grid=(1.0,), U_max=U_max, dU=1.0)
+    assert sampled["per_nu"][1.0] == math.inf == sampled["worst_m_s"]
+    assert first_loss_speed(design_lqr(MODEL, U_F), U_max=U_max, dU=1.0) == math.inf

@@ -1,6 +1,8 @@
 """LQR / LQG / H-infinity designs: closed-loop poles at the claimed speeds, verified Hinf norm, I/O."""
 
+import json
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from conftest import U_F_PETERS
 
 from aeroctl.controllers import FlapController, design_hinf, design_lqg, design_lqr, generalized_plant
 from aeroctl.controllers.hinf import HINF_DESIGN_RATIO
+from aeroctl.controllers.hinf_loop import design_hinf_digital
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
 from aeroctl.feedback import closed_loop_poles, stable_ranges
 from aeroctl.model import AeroelasticModel
@@ -103,3 +106,24 @@ def test_bad_input(tmp_path):
     with pytest.raises(ValueError, match="not a controller"):
         FlapController.load(bad)
     assert math.isfinite(UF)
+
+
+def test_a_controller_file_missing_a_field_is_refused_in_one_line(tmp_path, lqr):
+    path = pathlib.Path(lqr.save(tmp_path / "k.npz"))
+    with np.load(path) as f:
+        parts = {k: f[k] for k in f.files}
+    meta = json.loads(str(parts["meta"]))
+    del meta["design_speed_m_s"]
+    parts["meta"] = np.array(json.dumps(meta))
+    np.savez(path, **parts)
+    with pytest.raises(ValueError, match="not a controller file"):
+        FlapController.load(path)
+
+
+def test_hinf_digital_refuses_a_bad_band_or_backoff_before_designing():
+    with pytest.raises(ValueError, match="stable_band"):
+        design_hinf_digital(MODEL, 20.0, stable_band=(10.0,))
+    with pytest.raises(ValueError, match="stable_band"):
+        design_hinf_digital(MODEL, 20.0, stable_band=None)
+    with pytest.raises(ValueError, match="back-off"):
+        design_hinf_digital(MODEL, 20.0, factors=(1.0, 1.2))

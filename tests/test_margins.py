@@ -25,7 +25,7 @@ from aeroctl.controllers.digital import design_clearance_lqg
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
 from aeroctl.loop import DigitalLoop
 from aeroctl.lti import to_statespace
-from aeroctl.margins import loop_margins
+from aeroctl.margins import loop_margins, min_damping
 from aeroctl.model import AeroelasticModel
 from aeroctl.sampled import broken_loop, closed_loop_poles, modal_equivalent, sampled_controller
 from aeroctl.simulate import LinearPolicy, loop_plant, simulate_loop
@@ -174,7 +174,17 @@ def test_stable_ranges_edges_have_the_floor_damping(dlqg):
     ranges = stable_ranges(dlqg, U_min=1.0, U_max=40.0, dU=0.25, damping_floor=0.005)
     assert ranges and ranges[0][0] == 1.0
     hi = ranges[0][1]
-    from aeroctl.margins import min_damping
     assert min_damping(dlqg, hi) == pytest.approx(0.005, abs=1e-4)
     plain = stable_ranges(dlqg, U_min=1.0, U_max=40.0, dU=0.25, damping_floor=0.0)
     assert plain[0][1] >= hi
+
+
+def test_analyses_refuse_what_is_not_a_controller_loop_or_model(dlqg):
+    with pytest.raises(TypeError, match="FlapController"):
+        loop_margins(None, 10.0)
+    with pytest.raises(TypeError, match="FlapController"):
+        min_damping("c", 10.0)
+    with pytest.raises(TypeError, match="DigitalLoop"):
+        loop_margins(dlqg, 10.0, loop="1 kHz")
+    with pytest.raises(TypeError, match="AeroelasticModel"):
+        loop_margins(dlqg, 10.0, model="x")

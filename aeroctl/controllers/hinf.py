@@ -53,7 +53,8 @@ from aeroctl.model import AeroelasticModel
 from aeroctl.norms import balance_states, hinf_norm
 
 __all__ = ["HINF_DEFAULTS", "HINF_DESIGN_RATIO", "HINF_STABLE_BAND", "BACKOFF_FACTORS", "generalized_plant",
-           "hinf_controller", "optimal_gamma", "design_hinf", "speed_band_abscissa", "backed_off_controllers"]
+           "hinf_controller", "optimal_gamma", "design_hinf", "speed_band_abscissa", "backed_off_controllers",
+           "check_factors", "resolve_stable_band"]
 
 _DEG = math.pi / 180
 #: Default scalings: gust [m/s], Bryson maxima of the structural states [m, rad, m/s, rad/s], hinge
@@ -285,6 +286,42 @@ def speed_band_abscissa(model: AeroelasticModel, K: control.StateSpace, U_lo: fl
     return float(a.max()), float(speeds[int(np.argmax(a))])
 
 
+def check_factors(factors) -> tuple:
+    """The gamma back-off factors, each checked > 1 [-].
+
+    Parameters
+    ----------
+    factors : sequence of float
+        Factors over the optimal gamma.
+    """
+    factors = tuple(float(f) for f in factors)
+    if not factors or not all(f > 1 for f in factors):
+        raise ValueError(f"back-off factors must be a non-empty sequence of numbers > 1, got {factors}")
+    return factors
+
+
+def resolve_stable_band(model: AeroelasticModel, stable_band):
+    """``(U_lo, U_hi)`` [m/s] of a requested stable band, or None.
+
+    Parameters
+    ----------
+    model : AeroelasticModel
+        The model (its flutter speed scales the default band).
+    stable_band : (float, float), "default" or None
+        Airspeeds [m/s]; "default" is ``HINF_STABLE_BAND`` times the flutter speed.
+    """
+    if stable_band is None:
+        return None
+    if isinstance(stable_band, str):
+        if stable_band != "default":
+            raise ValueError(f"stable_band must be (U_lo, U_hi), 'default' or None, got {stable_band!r}")
+        return HINF_STABLE_BAND[0], HINF_STABLE_BAND[1] * flutter_speed(model).speed_m_s
+    band = tuple(check_positive("stable_band", float(v)) for v in stable_band)
+    if len(band) != 2 or band[1] <= band[0]:
+        raise ValueError(f"stable_band must be (U_lo, U_hi) with U_hi > U_lo, got {stable_band}")
+    return band
+
+
 def design_hinf(model: AeroelasticModel, U: float, weights: dict | None = None,
                 factors=BACKOFF_FACTORS, rtol: float = 1e-3, stable_band="default",
                 band_step: float = 0.1) -> FlapController:
@@ -330,18 +367,8 @@ def design_hinf(model: AeroelasticModel, U: float, weights: dict | None = None,
         If no factor gives a stabilizing controller whose norms agree.
     """
     U = check_positive("U", U)
-    for f in factors:
-        if not f > 1:
-            raise ValueError(f"back-off factors must be > 1, got {f}")
-    band = None
-    if isinstance(stable_band, str):
-        if stable_band != "default":
-            raise ValueError(f"stable_band must be (U_lo, U_hi), 'default' or None, got {stable_band!r}")
-        band = (HINF_STABLE_BAND[0], HINF_STABLE_BAND[1] * flutter_speed(model).speed_m_s)
-    elif stable_band is not None:
-        band = tuple(check_positive("stable_band", float(v)) for v in stable_band)
-        if len(band) != 2 or band[1] <= band[0]:
-            raise ValueError(f"stable_band must be (U_lo, U_hi) with U_hi > U_lo, got {stable_band}")
+    check_factors(factors)
+    band = resolve_stable_band(model, stable_band)
     band_step = check_positive("band_step", band_step)
     P = generalized_plant(model, U, weights)
     tried, first = [], None

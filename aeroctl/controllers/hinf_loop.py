@@ -21,9 +21,14 @@ import control
 import numpy as np
 
 from aeroctl._validate import check_int, check_positive
-from aeroctl.controllers.hinf import BACKOFF_FACTORS, HINF_STABLE_BAND, backed_off_controllers, generalized_plant
+from aeroctl.controllers.hinf import (
+    BACKOFF_FACTORS,
+    backed_off_controllers,
+    check_factors,
+    generalized_plant,
+    resolve_stable_band,
+)
 from aeroctl.flap_controller import MEASURED, FlapController
-from aeroctl.flutter import flutter_speed
 from aeroctl.loop import DigitalLoop
 from aeroctl.model import AeroelasticModel
 from aeroctl.norms import hinf_norm
@@ -127,12 +132,10 @@ def design_hinf_digital(model: AeroelasticModel, U: float, loop: DigitalLoop | N
     """
     loop = DigitalLoop() if loop is None else loop
     U = check_positive("U", U)
-    if isinstance(stable_band, str):
-        if stable_band != "default":
-            raise ValueError(f"stable_band must be (U_lo, U_hi) or 'default', got {stable_band!r}")
-        band = (HINF_STABLE_BAND[0], HINF_STABLE_BAND[1] * flutter_speed(model).speed_m_s)
-    else:
-        band = tuple(check_positive("stable_band", float(v)) for v in stable_band)
+    factors = check_factors(factors)
+    band = resolve_stable_band(model, stable_band)
+    if band is None:
+        raise ValueError("stable_band must be (U_lo, U_hi) or 'default': the digital design is verified over it")
     speeds = np.linspace(band[0], band[1], check_int("band_points", band_points, 2))
     weights = dict(HINF_LOOP_WEIGHTS) if weights is None else weights
     P = loop_generalized_plant(model, U, loop, weights, pade_order)

@@ -123,7 +123,7 @@ def design_scheduled_lqg(model: AeroelasticModel, speeds, loop: DigitalLoop | No
 
 def frozen_clearance(schedule: ScheduledController, speeds, model: AeroelasticModel | None = None,
                      nu0: bool = True) -> dict:
-    """:func:`aeroctl.margins.clearance` with the scheduled controller frozen at each airspeed [m/s].
+    """:func:`aeroctl.clearance.clearance` with the scheduled controller frozen at each airspeed [m/s].
 
     Parameters
     ----------
@@ -139,7 +139,7 @@ def frozen_clearance(schedule: ScheduledController, speeds, model: AeroelasticMo
     Returns
     -------
     dict
-        As :func:`aeroctl.margins.clearance`.
+        As :func:`aeroctl.clearance.clearance`.
     """
     rows = [clearance(schedule.at(U), [U], model=model, nu0=nu0)["rows"][0] for U in speeds]
     keys = ("gain_margin_dB", "phase_margin_deg", "delay_margin_s", "disk_gain_margin_dB", "disk_phase_margin_deg",

@@ -1,6 +1,6 @@
 """Clearance figures: margins vs airspeed with the requirement lines; Bode and Nyquist of the broken loop.
 
-The functions draw what they are given (:func:`aeroctl.margins.clearance`
+The functions draw what they are given (:func:`aeroctl.clearance.clearance`
 rows, frequency responses computed by the caller); they compute nothing.
 """
 
