@@ -14,7 +14,9 @@ from aeroctl.controllers.hinf import (
     optimal_gamma,
     speed_band_abscissa,
 )
+from aeroctl.controllers.hinf_loop import actuator_path
 from aeroctl.feedback import closed_loop_poles, stable_ranges
+from aeroctl.loop import DigitalLoop
 from aeroctl.model import AeroelasticModel
 
 MODEL = AeroelasticModel()
@@ -117,3 +119,16 @@ def test_bad_input():
         generalized_plant("wing", 30.0)
     with pytest.raises(ValueError):
         hinf_controller(generalized_plant(MODEL, 30.0), gamma=-1.0)
+
+
+def test_actuator_path_is_the_servo_with_the_delay_and_half_a_hold():
+    """Against the closed forms: 1/(tau s + 1) exp(-s (d + 1/2) Ts), to the Pade error at low frequency."""
+    loop = DigitalLoop()  # 1 kHz, one sample of delay, first-order servo
+    tau, dead = loop.servo.tau, (loop.delay_samples + 0.5) * loop.Ts
+    path = actuator_path(loop, pade_order=3)
+    assert abs(complex(path(0j)) - 1.0) < 1e-12  # unit static gain
+    for w in (1.0, 30.0, 100.0):
+        exact = np.exp(-1j * w * dead) / (1j * w * tau + 1)
+        assert abs(complex(path(1j * w)) - exact) < 1e-8 * max(1.0, w * dead) ** 7
+    with pytest.raises(ValueError, match="sampled"):
+        actuator_path(DigitalLoop(Ts=0.0, delay_samples=0))
