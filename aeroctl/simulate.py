@@ -37,6 +37,7 @@ import numpy as np
 
 from aeroctl._validate import check_finite, check_positive
 from aeroctl.freeplay import IB, FreeplayHinge, FreeplayPlant, FreeplayResponse
+from aeroctl.freeplay.export import gust_feedthrough
 from aeroctl.loop import DigitalLoop
 from aeroctl.model import AeroelasticModel
 from aeroctl.policies import POLICY_METHODS, CallablePolicy, LinearPolicy
@@ -157,7 +158,7 @@ def simulate_loop(policy, plant: FreeplayPlant, loop: DigitalLoop, x0, t_end: fl
     read = [names.index(s) for s in policy.inputs]
     rng = np.random.default_rng(seed)
     noise = np.array([loop.noise.get(s, 0.0) for s in policy.inputs])
-    gust_feed = _gust_feedthrough(plant, policy.inputs)
+    gust_feed = gust_feedthrough(plant, policy.inputs)
     t = np.arange(n_t) * Ts
     X, U_app, U_cmd, W = np.empty((plant.n, n_t)), np.zeros(n_t), np.zeros(n_t), np.zeros(n_t)
     line = deque([0.0] * loop.delay_samples)
@@ -191,17 +192,6 @@ def simulate_loop(policy, plant: FreeplayPlant, loop: DigitalLoop, x0, t_end: fl
                             controller=describe() if callable(describe) else {"policy": type(policy).__name__},
                             info={"loop": loop.as_dict()})
     return dataclasses.replace(resp, metrics=suppression_metrics(resp, threshold=threshold, window=window))
-
-
-def _gust_feedthrough(plant, signals) -> np.ndarray:
-    """Gust feedthrough of each read signal [signal unit per m/s]: the rates of the ROM + static correction
-    are its velocity states plus ``s w_g`` (:meth:`aeroctl.model.AeroelasticModel.output_matrices`)."""
-    model = plant.model
-    if "gust" not in model.input_names:
-        return np.zeros(len(signals))
-    _, D = model.output_matrices(plant.U, aero_outputs=True)
-    feed = dict(zip(model.output_names(True), D[:, model.input_names.index("gust")]))
-    return np.array([feed.get(s, 0.0) for s in signals])
 
 
 def lco_run(policy, model: AeroelasticModel, U: float, hinge: FreeplayHinge, loop: DigitalLoop,

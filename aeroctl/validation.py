@@ -25,11 +25,6 @@ PAPER = {
 }
 
 
-def _search_limit(s: TypicalSection) -> float:
-    """Upper airspeed of the flutter searches [m/s]: reduced frequency 0.05 at the highest mode."""
-    return max(100.0, 20.0 * s.b * float(s.in_vacuo_modes()[0].max()))
-
-
 def validation_record(section: TypicalSection | None = None) -> dict:
     """Compute the validation entries for ``section`` (default: the paper's wing).
 
@@ -39,10 +34,7 @@ def validation_record(section: TypicalSection | None = None) -> dict:
         The wing (3-DOF or locked flap); default ``TypicalSection()``.
     """
     s = section or TypicalSection()
-    U_max = _search_limit(s)
-
-    def fs(model):
-        return flutter_speed(model, U_max=U_max)
+    fs = flutter_speed  # its default search limit scales with the wing
 
     f = s.frequencies_hz()
     base = AeroelasticModel(section=s)
@@ -51,7 +43,7 @@ def validation_record(section: TypicalSection | None = None) -> dict:
     ref = fl.speed_m_s
     guess = (fl.speed_m_s, fl.frequency_rad_s)
     rec = {
-        "frequencies_hz": dict(zip(s.dofs, f)),
+        "frequencies_hz": dict(zip(s.mode_labels(), f)),  # by dominant degree of freedom
         "flutter_peters_N10": fl.as_dict(),
         "flutter_peters_N10_exact_flap": fl_exact.as_dict(),
         "ratio_peters_N2": fs(base.with_(N=2)).speed_m_s / ref,
@@ -133,7 +125,7 @@ def validation_markdown(rec: dict) -> str:
         f"| coupled f_alpha [Hz] | {P['f_alpha_hz']} | {f['alpha']:.3f} | "
         f"{_pct(f['alpha'], P['f_alpha_hz'])} | |",
         (f"| coupled f_beta [Hz] | {P['f_beta_hz']} | {f['beta']:.3f} | {_pct(f['beta'], P['f_beta_hz'])} | |"
-         if "beta" in f else "| coupled f_beta [Hz] | 19.442 | (flap locked) | | |"),
+         if "beta" in f else f"| coupled f_beta [Hz] | {P['f_beta_hz']} | (flap locked) | | |"),
         f"| U_f, Peters N = 10 [m/s] | {P['U_f_m_s']} | {fl['speed_m_s']:.3f} | "
         f"{_pct(fl['speed_m_s'], P['U_f_m_s'])} | {fe['speed_m_s']:.3f} |",
         f"| omega_f [rad/s] | {P['omega_f_rad_s']} | {fl['frequency_rad_s']:.2f} | "

@@ -1,6 +1,8 @@
 """Aerodynamics against independent facts: Theodorsen's C(k) and T-functions,
 Peters' finite-state C(k), and the deformable-airfoil loads."""
 
+import math
+
 import numpy as np
 import numpy.polynomial.chebyshev as cheb
 import pytest
@@ -198,3 +200,13 @@ def test_model_refuses_N_with_an_unstable_or_ill_conditioned_wake():
     with pytest.raises(ValueError, match="kind='rom' with M=13"):
         AeroelasticModel(N=13)
     assert np.all(np.real(aero_eigenmodes(peters_inflow(15)).p) < 0)
+
+
+@pytest.mark.parametrize("a, c, match", [(-0.5, 1.5, "inside the chord"), (math.nan, 0.5, "a must be finite"),
+                                         (-0.5, -1.0, "inside the chord")])
+def test_loads_refuse_a_hinge_outside_the_chord_or_a_non_finite_axis(a, c, match):
+    for build in (lambda: deformable_loads(0.1, a, c), lambda: theodorsen_loads(0.1, a, c)):
+        with pytest.raises(ValueError, match=match):
+            build()
+    with pytest.raises(ValueError, match="n must be"):
+        chebyshev_map(0.1, -0.5, 0.5, 0)

@@ -219,6 +219,18 @@ def test_switching_sequence_times_are_where_the_reference_reaches_the_edges(rom4
         assert ref[2, k + 1] == pytest.approx(edge, abs=1e-9 * GAP.half_width)
 
 
+def test_nlsys_gust_reading_equals_the_linear_export_for_the_static_correction():
+    """The ROM + static correction reads its rates with a gust feedthrough: the nonlinear export has the same
+    one as the linear export (at rest, a unit gust)."""
+    sc = AeroelasticModel(kind="rom-sc", M=2)
+    plant = FreeplayPlant(sc, 12.1, GAP)
+    sys, lin = plant.to_nlsys(gust=True), to_statespace(sc, 12.1, gust=True)
+    assert sys.output_labels == lin.output_labels
+    y = sys.output(0.0, np.zeros(plant.n), [0.0, 1.0])
+    D_gust = lin.D[:, lin.input_labels.index("gust")]
+    assert np.any(D_gust != 0) and np.allclose(y, D_gust, rtol=1e-12, atol=0.0)
+
+
 def test_nlsys_has_linear_signal_names_and_agrees(rom4):
     plant = FreeplayPlant(rom4, 12.1, GAP)
     sys = plant.to_nlsys()

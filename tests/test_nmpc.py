@@ -242,3 +242,15 @@ def test_the_mhe_estimates_like_the_ekf_on_a_near_linear_window():
         mhe.predict(0.0)
         x = plant.step(x, 0.0, 0.0, LOOP.Ts)
     assert np.allclose(a[:6], b[:6], rtol=1e-3, atol=1e-6)
+
+
+def test_a_non_finite_state_is_refused_before_the_solver_runs():
+    """A diverged estimate (NaN) would stall the default solver: it is refused at once, and the
+    controller falls back; the warm start is left untouched for the next sample."""
+    ctl = _ekf_controller()
+    n = ctl.problem.lbx.size
+    result = ctl.problem.solve(np.full(ctl.prediction.n, np.nan))
+    assert not result.success and "non-finite" in result.status and result.iterations == 0
+    assert ctl.problem.lbx.size == n and np.all(np.isfinite(ctl.problem._z))
+    with pytest.raises(TypeError, match="codegen"):
+        _ekf_controller(codegen="no")

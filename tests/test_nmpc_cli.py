@@ -39,6 +39,7 @@ def test_nmpc_json_on_the_default_full_plant(capsys, tmp_path):
     (["--estimator", "none"], "--plant prediction"),
     (["--delay-samples", "-1"], "delay_samples"),
     (["--gap-deg", "-1"], "--gap-deg"),
+    (["--dt", "10"], "--dt"),  # longer than the controlled run (it used to hang in the solver)
 ])
 def test_nmpc_bad_input_exits_2_with_one_line(capsys, argv, flag):
     code = main(["nmpc", *argv])

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aeroctl._validate import check_choice, check_int, check_positive
+from aeroctl._validate import check_choice, check_finite, check_int, check_positive, check_range
 from aeroctl.aero.theodorsen import flap_functions
 
 __all__ = ["AeroLoads", "chebyshev_map", "deformable_loads", "theodorsen_loads", "aero_loads"]
@@ -114,6 +114,9 @@ def chebyshev_map(b: float, a: float, c: float, n: int) -> np.ndarray:
     n : int
         Number of Chebyshev terms [-].
     """
+    n = check_int("n", n, 1)
+    b = check_positive("b", b)
+    a, c = _axis_and_hinge(a, c)
     T = np.zeros((n, 3))
     T[0, 0] = 1.0
     T[0, 1] = -a * b
@@ -121,6 +124,11 @@ def chebyshev_map(b: float, a: float, c: float, n: int) -> np.ndarray:
         T[1, 1] = b
     T[:, 2] = b * _flap_chebyshev_coefficients(c, n)
     return T
+
+
+def _axis_and_hinge(a, c):
+    """``(a, c)`` checked: a finite elastic axis, a hinge inside the chord (semichords from mid-chord)."""
+    return check_finite("a", a), check_range("c", c, -1.0, 1.0, "the hinge must lie inside the chord")
 
 
 def _derivative_matrix(n: int) -> np.ndarray:
@@ -222,6 +230,7 @@ def theodorsen_loads(b: float, a: float, c: float, rho: float = 1.225) -> AeroLo
     """
     b = check_positive("b", b)
     rho = check_positive("rho", rho)
+    a, c = _axis_and_hinge(a, c)
     T = flap_functions(c, a)
     p = np.pi
     k0 = p * rho * b**2

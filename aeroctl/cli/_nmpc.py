@@ -48,6 +48,9 @@ def _nmpc(args):
         raise ValueError(f"--gap-deg must be >= 0, got {args.gap_deg}")
     if args.t_on >= args.t_end:
         raise ValueError(f"--t-on {args.t_on} must be before --t-end {args.t_end}")
+    if args.dt >= args.t_end - args.t_on:
+        raise ValueError(f"--dt {args.dt} s must be shorter than the controlled run (--t-end - --t-on = "
+                         f"{args.t_end - args.t_on:g} s)")
     model = model_from_args(args)
     plant_model = model if args.plant == "prediction" else model.with_(kind="peters", M=None)
     if args.estimator == "none" and plant_model.kind != model.kind:

@@ -35,7 +35,7 @@ from collections import Counter, deque
 import control
 import numpy as np
 
-from aeroctl._validate import check_choice, check_finite, check_int, check_positive, merge_options
+from aeroctl._validate import check_bool, check_choice, check_finite, check_int, check_positive, merge_options
 from aeroctl.controllers.estimators import ExtendedKalmanFilter, MovingHorizonEstimator
 from aeroctl.controllers.nmpc_model import DEFAULT_SMOOTHING, PredictionModel
 from aeroctl.controllers.nmpc_solver import DEFAULT_SOLVER, SOLVERS, ShootingProblem
@@ -146,7 +146,7 @@ class FreeplayNMPC:
         P, _, K = control.dare(pred.Ad_engaged, pred.bd_engaged, Q + 1e-9 * np.eye(pred.n), [[r]])
         self.K_lqr = np.asarray(K, dtype=float)[0]
         self.problem = ShootingProblem(pred, self.horizon, Q, P, r, self.hinge_limit, solver, max_iter,
-                                       beta_limit, codegen)
+                                       beta_limit, check_bool("codegen", codegen))
         self.estimator_kind = estimator
         self.estimator = {"ekf": ExtendedKalmanFilter, "mhe": MovingHorizonEstimator}[estimator](
             pred, noise=estimator_noise) if estimator != "none" else None

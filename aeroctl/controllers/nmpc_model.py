@@ -11,8 +11,10 @@ moment of paper Eq. (2) held over each controller period::
 with ``[A_d, b_d, h_d]`` the zero-order-hold discretisation (matrix
 exponential of the augmented matrix) of ``x' = A_free x + b_u u - b_h M_fp``.
 ``M_fp`` is :func:`aeroctl.freeplay.freeplay_moment` itself, in its smooth
-variant (softplus of width ``eps``), evaluated on CasADi symbols: the same
-function as the simulator's exact law, so the two cannot drift apart.
+variant (softplus of width ``eps``), evaluated on CasADi symbols; the
+simulator uses the law's affine pieces (``FreeplayHinge.pieces``). Both are
+tested against Eq. (2) written out independently, the smooth one to its
+stated softplus error.
 """
 
 from __future__ import annotations

@@ -214,10 +214,10 @@ class ShootingProblem:
         nz = len(self.lbx)
         self._z, self._lam_x, self._lam_g = np.zeros(nz), np.zeros(nz), np.zeros(self.ng)
 
-    def _shift(self, v: np.ndarray, block: int, tail: int) -> np.ndarray:
+    @staticmethod
+    def _shift(v: np.ndarray, block: int) -> np.ndarray:
         """Drop the first stage of a stage-wise vector (``block`` entries per stage) and repeat the last."""
-        head, last = v[block:len(v) - tail], v[len(v) - tail - block:len(v) - tail]
-        return np.concatenate([head, last, v[len(v) - tail:]]) if tail else np.concatenate([head, last])
+        return np.concatenate([v[block:], v[len(v) - block:]])
 
     def solve(self, x_init) -> SolveResult:
         """Solve from ``x_init`` [SI]; on success the shifted solution warm-starts the next solve.
@@ -232,6 +232,9 @@ class ShootingProblem:
         # initial guess satisfies the dynamics however far the estimate moved
         x_init = np.asarray(x_init, dtype=float)
         X = np.asarray(self._rollout(x_init, self._z[self._iu][None, :]))
+        if not (np.all(np.isfinite(x_init)) and np.all(np.isfinite(X))):  # a solver can stall on these
+            return SolveResult(False, "non-finite initial state or warm start (a diverged estimate)", None, None,
+                               0, time.perf_counter() - t0, time.thread_time() - c0)
         self._z[self._ix[0]], self._z[self._ix[1:].T] = x_init, X
         try:
             sol = self._solver(x0=self._z, lam_x0=self._lam_x, lam_g0=self._lam_g, p=x_init, lbx=self.lbx,
@@ -250,9 +253,9 @@ class ShootingProblem:
             return SolveResult(False, f"{status}: {reason}", None, None, iterations, elapsed, cpu)
         n = self.n
         # warm start of the next solve: everything shifted one stage (stage block n + 1, last block n)
-        self._z = self._shift(z, n + 1, 0)
-        self._lam_x = self._shift(lam_x, n + 1, 0)
-        self._lam_g = self._shift(lam_g, n, 0)
+        self._z = self._shift(z, n + 1)
+        self._lam_x = self._shift(lam_x, n + 1)
+        self._lam_g = self._shift(lam_g, n)
         return SolveResult(True, status, z[self._iu].copy(), z[self._ix].copy(), iterations, elapsed, cpu)
 
     def _refuse(self, stats, z, lam_x, lam_g, g, x_init) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 
 from aeroctl.lti import OUTPUTS
 
-__all__ = ["to_nlsys"]
+__all__ = ["to_nlsys", "gust_feedthrough"]
 
 
 def to_nlsys(plant, gust: bool = False, name: str | None = None) -> control.NonlinearIOSystem:
@@ -26,7 +26,8 @@ def to_nlsys(plant, gust: bool = False, name: str | None = None) -> control.Nonl
     -------
     control.NonlinearIOSystem
         Inputs ``hinge_moment`` [N m/m] (the command) and optionally
-        ``gust``; outputs ``h, alpha, beta`` and rates; states
+        ``gust``; outputs ``h, alpha, beta`` and rates (with the gust
+        feedthrough of :func:`gust_feedthrough`, as the linear export); states
         :attr:`FreeplayPlant.state_names`.
 
     Notes
@@ -43,9 +44,31 @@ def to_nlsys(plant, gust: bool = False, name: str | None = None) -> control.Nonl
     def updfcn(t, x, u, params):
         return plant.rhs(x, u[0], u[1] if n_in == 2 else 0.0)
 
+    feed = gust_feedthrough(plant, OUTPUTS) if gust else np.zeros(len(OUTPUTS))
+
     def outfcn(t, x, u, params):
-        return np.asarray(x)[:6]
+        return np.asarray(x)[:6] + (feed * u[1] if n_in == 2 else 0.0)
 
     return control.nlsys(updfcn, outfcn, states=plant.state_names,
                          inputs=plant.model.input_names[:n_in], outputs=list(OUTPUTS),
                          name=name or f"freeplay_{plant.model.kind.replace('-', '_')}_U{plant.U:g}".replace(".", "p"))
+
+
+def gust_feedthrough(plant, signals) -> np.ndarray:
+    """Gust feedthrough of each named reading [signal unit per m/s]: the rates of the ROM + static
+    correction are its velocity states plus ``s w_g`` (:meth:`aeroctl.model.AeroelasticModel.output_matrices`);
+    zero for every other model and for displacements.
+
+    Parameters
+    ----------
+    plant : FreeplayPlant
+        The plant.
+    signals : sequence of str
+        Output names (:data:`aeroctl.lti.OUTPUTS`).
+    """
+    model = plant.model
+    if "gust" not in model.input_names:
+        return np.zeros(len(signals))
+    _, D = model.output_matrices(plant.U, aero_outputs=True)
+    feed = dict(zip(model.output_names(True), D[:, model.input_names.index("gust")]))
+    return np.array([feed.get(s, 0.0) for s in signals])

@@ -224,8 +224,6 @@ class FreeplayPlant:
         x = np.asarray(x, dtype=float)
         beta = float(x[IB])
         k_r, m_r = self._pieces[self.hinge.region(beta)]  # Eq. (2) in the region of beta
-        if self.actuator is None:  # b_u = b_h
-            return self.A_free @ x + self.b_h * (u - k_r * beta - m_r) + self.b_w * w
         return self.A_free @ x + self.b_u * u - self.b_h * (k_r * beta + m_r) + self.b_w * w
 
     def region_of(self, x) -> int:
