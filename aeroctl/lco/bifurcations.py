@@ -83,55 +83,58 @@ def _root(g, lo, hi, xtol, known, first=None, slope=None, max_iter=24):
 
     Inverse quadratic interpolation through the three latest values (secant
     through two; Newton with ``slope`` from one), replaced by bisection where
-    it falls outside the tightest bracket of values of opposite sign or that
-    bracket has not halved in two steps. Once an
-    estimate moves less than ``xtol``, one value ``2 xtol`` beyond it
-    confirms the sign change (the estimates can creep towards a bracket's
-    end). Returns the evaluated point nearer the root, so its corrected
-    orbit is at hand; every value costs a corrected point, so no more are
-    asked for than these steps need.
+    it falls outside the tightest bracket of values of opposite sign inside
+    ``[lo, hi]`` or, as in Brent's method, where it is not shorter than half
+    the step before last (``known`` values outside ``[lo, hi]`` only
+    interpolate). Once an estimate moves less than ``xtol``, one value
+    ``2 xtol`` beyond it confirms the sign change (the estimates can creep
+    towards a bracket's end). Returns the evaluated point nearer the root, so
+    its corrected orbit is at hand; every value costs a corrected point, so
+    no more are asked for than these steps need.
     """
     pts = list(known)
-    widths = [hi - lo]
-    s = _next(pts, lo, hi, slope, widths) if first is None else first
+    steps = []
+    s = _next(pts, lo, hi, slope, steps) if first is None else first
     for _ in range(max_iter):
         s = min(max(s, lo), hi)
         gs = g(s)
         if gs == 0.0:
             return s
         pts.append((s, gs))
-        s_new = _next(pts, lo, hi, slope, widths)
+        s_new = _next(pts, lo, hi, slope, steps)
         if abs(s_new - s) <= xtol:
-            s_c = min(max(s + math.copysign(2.0 * xtol, s_new - s if s_new != s else _toward(pts, s)), lo), hi)
+            s_c = min(max(s + math.copysign(2.0 * xtol, s_new - s if s_new != s else _toward(pts, s, lo, hi)),
+                          lo), hi)
             g_c = g(s_c)
             pts.append((s_c, g_c))
             if g_c == 0.0 or np.sign(g_c) != np.sign(gs):
                 return s_c if abs(g_c) < abs(gs) else s
-            s_new = _next(pts, lo, hi, slope, widths)
+            s_new = _next(pts, lo, hi, slope, steps)
         s = s_new
     raise RuntimeError("root not located")
 
 
-def _bracket(pts):
-    """The tightest pair of points with values of opposite sign, ``(s_neg, s_pos)``, or None."""
-    neg, pos = [p[0] for p in pts if p[1] < 0], [p[0] for p in pts if p[1] > 0]
+def _bracket(pts, lo=-math.inf, hi=math.inf):
+    """The tightest pair of points in ``[lo, hi]`` with values of opposite sign, ``(s_neg, s_pos)``, or None."""
+    inside = [p for p in pts if lo <= p[0] <= hi]
+    neg, pos = [p[0] for p in inside if p[1] < 0], [p[0] for p in inside if p[1] > 0]
     if not (neg and pos):
         return None
     return min(((n, q) for n in neg for q in pos), key=lambda nq: abs(nq[0] - nq[1]))
 
 
-def _toward(pts, s):
+def _toward(pts, s, lo, hi):
     """The direction from ``s`` to the other end of the bracket (+1 or -1)."""
-    b = _bracket(pts)
+    b = _bracket(pts, lo, hi)
     if b is None:
         return 1.0
     other = b[1] if abs(b[0] - s) <= abs(b[1] - s) else b[0]
     return 1.0 if other > s else -1.0
 
 
-def _next(pts, lo, hi, slope, widths):
-    """Next estimate of :func:`_root` (``widths``: the bracket's widths so far, appended to)."""
-    b = _bracket(pts)
+def _next(pts, lo, hi, slope, steps):
+    """Next estimate of :func:`_root` (``steps``: the distances moved so far, appended to)."""
+    b = _bracket(pts, lo, hi)
     if b is None:  # no sign change yet: interpolate (or Newton from one value) and stay in [lo, hi]
         near = sorted(pts, key=lambda p: abs(p[1]))[:2]
         if len(near) == 1:
@@ -141,7 +144,6 @@ def _next(pts, lo, hi, slope, widths):
             s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (s0 + s1)
         return min(max(s_new, lo), hi)
     b_lo, b_hi = sorted(b)
-    widths.append(b_hi - b_lo)
     use = pts[-3:] if len({p[1] for p in pts[-3:]}) == 3 else pts[-2:]  # the latest values
     if len(use) == 3:  # Lagrange in g, at g = 0
         (s0, g0), (s1, g1), (s2, g2) = use
@@ -150,8 +152,11 @@ def _next(pts, lo, hi, slope, widths):
     else:
         (s0, g0), (s1, g1) = use
         s_new = s1 - g1 * (s1 - s0) / (g1 - g0) if g1 != g0 else 0.5 * (b_lo + b_hi)
-    stalled = len(widths) > 3 and widths[-1] > 0.5 * widths[-3]
-    return s_new if b_lo < s_new < b_hi and not stalled else 0.5 * (b_lo + b_hi)
+    s_last = pts[-1][0]
+    if not (b_lo < s_new < b_hi and (len(steps) < 2 or abs(s_new - s_last) < 0.5 * steps[-2])):
+        s_new = 0.5 * (b_lo + b_hi)  # outside the bracket, or not converging fast enough: bisect
+    steps.append(abs(s_new - s_last))
+    return s_new
 
 
 def _complex_counts(o) -> tuple:
@@ -181,7 +186,7 @@ def _bounded(f):
     return f / np.maximum(np.abs(f), 1.0)
 
 
-def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t_a, t_b, tol):
+def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t_a, t_b, tol, prev=None):
     """Bifurcations between consecutive points ``a`` and ``b`` of a branch.
 
     The test functions are evaluated on points corrected along the
@@ -205,6 +210,8 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         Unit secants into ``a`` and into ``b`` (scaled) [-].
     tol : float
         Corrector tolerance (scaled) [-].
+    prev : PeriodicOrbit, optional
+        The point of ``v_prev``: its test values start the interpolation where they lie on ``a``'s side.
 
     Returns
     -------
@@ -242,6 +249,9 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         return corrected[s]
 
     ends = {0.0: a, s_b: b}  # the two points are known there
+    s_prev = nodes[-1][0] if v_prev is not None and prev is not None else None
+    if s_prev is not None:
+        ends[s_prev] = prev
 
     def multipliers(s):
         if s in ends:
@@ -254,6 +264,11 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             known = [(s_e, g(s_e)) for s_e in (lo, s_b)]  # the ends: known orbits, no correction
             if np.sign(known[0][1]) == np.sign(known[1][1]):
                 return
+            if s_prev is not None and s_prev < lo:  # the point before: a third value to interpolate through
+                g_prev = g(s_prev)
+                if math.isfinite(g_prev) and np.sign(g_prev) == np.sign(known[0][1]) and \
+                        g_prev not in (known[0][1], known[1][1]):
+                    known.insert(0, (s_prev, g_prev))
         try:
             s = _root(g, lo, s_b, _XTOL * abs(s_b - lo), known, first, slope)
             v, x_end, Phi, it = at(s)

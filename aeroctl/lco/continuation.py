@@ -241,7 +241,8 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             break
         if locate:
             bif += [replace(b, index=len(orbits) + b.index)
-                    for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol)]
+                    for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol,
+                                                  orbits[-2] if len(orbits) > 1 else None)]
         v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)
         its.append(it)
