@@ -72,3 +72,27 @@ def test_root_finder_locates_the_bracketed_root(root, a, b, sharp):
     assert s in calls  # the root returned is a point where g was evaluated (its corrected orbit is at hand)
     if not sharp:
         assert len(calls) <= 12
+
+
+def test_root_finder_does_not_bisect_while_interpolation_converges_from_one_side():
+    """(s - 0.05)(1 + 3 s^2) on [0, 1]: inverse interpolation closes in from one side, so the bracket stays wide
+    while the steps shrink superlinearly; a bracket-width rule bisects there (8 values), Brent's step rule not."""
+    def g(s):
+        return (s - 0.05) * (1.0 + 3.0 * s * s)
+
+    calls = []
+    s = _root(lambda q: calls.append(q) or g(q), 0.0, 1.0, 1e-6, [(0.0, g(0.0)), (1.0, g(1.0))])
+    assert s == pytest.approx(0.05, abs=2e-6)
+    assert len(calls) <= 5
+
+
+def test_root_finder_brackets_only_inside_its_interval():
+    """A known value beyond the interval, of the other sign, interpolates but never bounds the root: the root
+    found is the one inside [lo, hi]."""
+    def g(s):
+        return math.sin(3.0 * s)  # roots at 0 and pi/3 ~ 1.047
+
+    calls = []
+    s = _root(lambda q: calls.append(q) or g(q), 0.5, 1.5, 1e-9, [(-0.3, g(-0.3)), (0.5, g(0.5)), (1.5, g(1.5))])
+    assert s == pytest.approx(math.pi / 3, abs=1e-8)
+    assert all(0.5 <= q <= 1.5 for q in calls)
