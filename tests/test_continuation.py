@@ -205,3 +205,19 @@ def test_every_located_stability_change_is_one_on_both_sides(rom4, U_f):
             elif b.type == "grazing" and np.abs(o.edge_margins).min() > 0:
                 assert np.abs(o.edge_margins).min() < 1e-6 * GAP.delta_hi  # a turning point on the edge
     assert checked >= 6
+
+
+def test_torus_point_next_to_the_end_point_does_not_depend_on_the_step(rom4, U_f):
+    """The high-frequency branch from 0.5 U_f down through its fold (0.396 U_f) and up its unstable part to the
+    grazing end point: its Neimark-Sacker point near 0.512 U_f is found, at the same airspeed, with short steps
+    and with steps long enough that a pair inside the circle meets on the real axis in the step that holds it
+    (which hides it from the bialternate product)."""
+    start = seed(rom4, 0.5 * U_f)
+    found = []
+    for ds_max in (0.1, 0.5):
+        br = continue_orbit(rom4, GAP, start, 0.35 * U_f, 0.6 * U_f, ds_max=ds_max, directions=(-1,))
+        ns = [b for b in br.bifurcations if b.type == "neimark-sacker" and b.U > 0.51 * U_f]
+        assert len(ns) == 1, ds_max
+        assert abs(ns[0].multiplier) == pytest.approx(1.0, abs=1e-6)
+        found.append(ns[0].U)
+    assert found[1] == pytest.approx(found[0], rel=1e-7)

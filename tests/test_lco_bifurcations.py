@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aeroctl.lco.bifurcations import _complex_counts, _root, _tests
+from aeroctl.lco.bifurcations import _complex_counts, _pair_test, _root, _tests
 
 LP, PD, NS = 0, 1, 2  # det(M - I), det(M + I), the bialternate product
 OTHERS = [0.3, 0.2 + 0.1j, 0.2 - 0.1j]  # multipliers well inside the circle, away from every test's zero
@@ -96,3 +96,16 @@ def test_root_finder_brackets_only_inside_its_interval():
     s = _root(lambda q: calls.append(q) or g(q), 0.5, 1.5, 1e-9, [(-0.3, g(-0.3)), (0.5, g(0.5)), (1.5, g(1.5))])
     assert s == pytest.approx(math.pi / 3, abs=1e-8)
     assert all(0.5 <= q <= 1.5 for q in calls)
+
+
+def test_a_pair_crossing_with_a_collision_in_the_same_step_flips_the_pair_test():
+    """Multipliers on either side of the torus point near 0.512 U_f (branch from 0.5 U_f, a long step): a pair
+    leaves the circle (|mu| 1.024 -> 0.919) while a pair inside meets on the real axis and a real multiplier
+    outside grows, so the bialternate product keeps its sign; the pair nearest the circle does not."""
+    before = [1.309, 0.2079 + 1.0023j, 0.2079 - 1.0023j, -0.8801, 0.3417 + 0.3661j, 0.3417 - 0.3661j, 0.1, 0.05]
+    after = [2.5193, 0.0616 + 0.9186j, 0.0616 - 0.9186j, -0.8843, 0.7221, 0.18, 0.1, 0.05]
+    a, b = (np.array(m, dtype=complex) for m in (before, after))
+    assert np.sign(_tests(a)[NS]) == np.sign(_tests(b)[NS])
+    assert _pair_test(a) == pytest.approx(abs(0.2079 + 1.0023j) - 1.0)
+    assert _pair_test(b) == pytest.approx(abs(0.0616 + 0.9186j) - 1.0)
+    assert _pair_test(np.array([0.5, -0.3], dtype=complex)) == -1.0  # no complex multiplier

@@ -33,6 +33,7 @@ _GRAZE = 1e-5  # a located grazing must bring a turning point this close to an e
 _REAL = 1e-9  # |Im mu| below which a multiplier is real
 _ON_CIRCLE = 1e-5  # a located stability change must bring its multiplier this close to the unit circle
 _XTOL = 1e-6  # location tolerance on the arclength, over the bracket [-]
+_PAIR_NEAR = 0.2  # a complex pair within this of the unit circle at both ends of a step crossed it in the step [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
 
 
@@ -159,6 +160,20 @@ def _next(pts, lo, hi, slope, steps):
     return s_new
 
 
+def _pair_test(mu) -> float:
+    """``|mu| - 1`` of the complex multiplier nearest to the unit circle (-1 where none is complex).
+
+    It changes sign where that pair crosses the circle and, unlike the
+    bialternate product, not where, in the same step, two real multipliers
+    pass through a product of 1 or a pair inside the circle meets on the real axis.
+    """
+    mu = mu[np.abs(mu.imag) > _REAL]
+    if not mu.size:
+        return -1.0
+    d = np.abs(mu) - 1.0
+    return float(d[np.argmin(np.abs(d))])
+
+
 def _complex_counts(o) -> tuple:
     """Complex multipliers of the solved map: how many, and how many outside the unit circle."""
     mu = o.map_multipliers[np.abs(o.map_multipliers.imag) > _REAL]
@@ -220,7 +235,8 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     """
     fold = t_a[-1] * t_b[-1] < 0
     ta, tb = _orbit_tests(a), _orbit_tests(b)
-    if not fold and a.n_switches == b.n_switches and np.array_equal(np.sign(ta), np.sign(tb)):
+    if not fold and a.n_switches == b.n_switches and np.array_equal(np.sign(ta), np.sign(tb)) and \
+            _complex_counts(a)[1] == _complex_counts(b)[1]:
         return []  # nothing changes between the two points (the usual case: no corrected point needed)
     out = []
     s_b = float(t_a @ (v_b - v_a))
@@ -245,8 +261,27 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
                 s_near = min(corrected, key=lambda q: abs(q - s))
                 if abs(s_near - s) < min(abs(q - s) for q, _ in nodes):
                     start = corrected[s_near][0] + (s - s_near) * t_a
-            corrected[s] = prob.correct(start, t_a, v_a, s, tol, 12)
+            try:
+                corrected[s] = prob.correct(start, t_a, v_a, s, tol, 12)
+            except ShootingError:  # too far from every known point (a long step): march to it in sub-steps
+                corrected[s] = _march(s)
         return corrected[s]
+
+    def _march(s):
+        """Corrected point at ``s`` reached from the nearest known one in 2, 4, then 8 sub-steps, each predicted
+        by the interpolant's increment from the point corrected before it."""
+        known = [(q, c[0]) for q, c in corrected.items()] + [(q, v) for q, v in nodes[:2]]
+        s0, v0 = min(known, key=lambda qv: abs(qv[0] - s))
+        for n in (2, 4, 8):
+            q_last, v_last = s0, v0
+            try:
+                for q in np.linspace(s0, s, n + 1)[1:]:
+                    out = prob.correct(v_last + guess(q) - guess(q_last), t_a, v_a, q, tol, 12)
+                    q_last, v_last = q, out[0]
+                return out
+            except ShootingError:
+                continue
+        raise ShootingError(f"no orbit corrected at arclength {s:.3g} between the two points")
 
     ends = {0.0: a, s_b: b}  # the two points are known there
     s_prev = nodes[-1][0] if v_prev is not None and prev is not None else None
@@ -283,13 +318,23 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         slope = (t_b[-1] - t_a[-1]) / (0.5 * s_b - 0.5 * lo)
         located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
                 lo=lo, known=[], first=0.5 * lo - t_a[-1] / slope, slope=slope)
-    for k in np.flatnonzero(np.sign(ta) != np.sign(tb)):
+    ca, cb = _complex_counts(a), _complex_counts(b)
+    flipped = set(np.flatnonzero(np.sign(ta) != np.sign(tb)))
+    pa, pb = _pair_test(a.map_multipliers), _pair_test(b.map_multipliers)
+    pair_crossed = np.sign(pa) != np.sign(pb) and max(abs(pa), abs(pb)) < _PAIR_NEAR
+    if ca[1] != cb[1] and pair_crossed:
+        flipped.add(2)  # a pair crossed while another event in the same step cancelled the bialternate product
+    for k in sorted(flipped):
         if k == 0 and fold:  # a real multiplier through +1 at the fold: found above
             continue
-        if k == 2 and _complex_counts(a) == _complex_counts(b):  # the complex pairs stay where they were:
+        if k == 2 and ca == cb:  # the complex pairs stay where they were:
             continue  # two real multipliers passed through a product of 1 (a neutral saddle)
         typ = ("branch-point", "symmetry-breaking" if prob.half else "period-doubling", "neimark-sacker")[k]
-        located(lambda s, k=k: float(_tests(multipliers(s))[k]), typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]))
+        if k == 2 and pair_crossed:
+            g_k = lambda s: _pair_test(multipliers(s))  # noqa: E731  (the pair nearest the circle)
+        else:
+            g_k = lambda s, k=k: float(_tests(multipliers(s))[k])  # noqa: E731
+        located(g_k, typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]))
         if out and out[-1].type == typ and not (abs(abs(out[-1].multiplier) - 1.0) <= _ON_CIRCLE and
                                                 (k < 2 or abs(out[-1].multiplier.imag) > _REAL)):
             out.pop()  # a neutral saddle (two real multipliers with product 1), not a torus
