@@ -13,7 +13,7 @@ import numpy as np
 from aeroctl.aero.loads import deformable_loads, theodorsen_loads
 from aeroctl.aero.peters import finite_state_C
 from aeroctl.aero.theodorsen import theodorsen_C
-from aeroctl.flutter import flutter_speed, theodorsen_flutter
+from aeroctl.flutter import FlutterResult, default_search_limit, flutter_speed, theodorsen_flutter
 from aeroctl.model import AeroelasticModel
 from aeroctl.section import _BLOCK_KG, _SPAN_M, TypicalSection, builtin_wings
 
@@ -28,17 +28,30 @@ PAPER = {
 def validation_record(section: TypicalSection | None = None) -> dict:
     """Compute the validation entries for ``section`` (default: the paper's wing).
 
+    The record is built on the wing's flutter point (Peters ``N = 10``):
+    the other models' speeds are compared with it and the exact-theory
+    entries solve Theodorsen's harmonic (``omega > 0``) flutter determinant
+    from it, so the wing's first instability below the flutter search limit
+    (:func:`aeroctl.flutter.default_search_limit`) must be flutter.
+
     Parameters
     ----------
     section : TypicalSection, optional
         The wing (3-DOF or locked flap); default ``TypicalSection()``.
+
+    Raises
+    ------
+    ValueError
+        Before any other flutter computation, if the wing does not flutter
+        below the search limit: it is stable up to the limit, or its first
+        instability is static divergence (zero frequency).
     """
     s = section or TypicalSection()
     fs = flutter_speed  # its default search limit scales with the wing
 
     f = s.frequencies_hz()
     base = AeroelasticModel(section=s)
-    fl = fs(base)
+    fl = _reference_flutter(base)
     fl_exact = fs(base.with_(flap_loads="exact"))
     ref = fl.speed_m_s
     guess = (fl.speed_m_s, fl.frequency_rad_s)
@@ -70,6 +83,25 @@ def validation_record(section: TypicalSection | None = None) -> dict:
     rec["sensitivity_U_f_m_s"] = _sensitivity(s, base, fs)
     rec["classical_2dof"] = _classical_2dof()
     return rec
+
+
+def _reference_flutter(base: AeroelasticModel) -> FlutterResult:
+    """The flutter point of ``base`` every entry refers to; a clear ValueError if the wing has none."""
+    U_max = default_search_limit(base)
+    limit = f"the flutter search limit of this wing, max(100 m/s, 10 b omega_max) = {U_max:.1f} m/s"
+    needs = ("validation_record compares flutter points (frequency > 0) with the paper and with Theodorsen's "
+             "exact theory, so it needs a wing whose first instability below that limit is flutter")
+    try:
+        fl = flutter_speed(base)
+    except ValueError as err:  # stable up to the limit (or unstable from the start): no flutter point
+        raise ValueError(f"{err} ({limit}). {needs}; aeroctl.flutter.flutter_speed(model, U_max=...) searches "
+                         "beyond the limit") from err
+    if fl.frequency_rad_s * base.section.b < 1e-6 * fl.speed_m_s:  # reduced frequency ~ 0: a real eigenvalue
+        raise ValueError(f"no flutter found: below {limit}, the first instability is static "
+                         f"divergence at {fl.speed_m_s:.2f} m/s (a real eigenvalue, zero frequency), not flutter. "
+                         f"{needs}; aeroctl.flutter.eigen_sweep follows its eigenvalue branches beyond the "
+                         "divergence")
+    return fl
 
 
 def _classical_2dof() -> dict:

@@ -131,11 +131,58 @@ def test_extra_delay_of_a_whole_sample_is_one_more_delay_sample(plant):
     assert ya == pytest.approx(yb, rel=1e-9, abs=1e-16)
 
 
-def test_fractional_extra_delay_splits_the_hold_interval(plant):
-    """Half a sample more: the response to a held unit step lies between the whole-sample ones (monotone start)."""
-    loops = [DigitalLoop(Ts=1e-3, delay_samples=1).discretize(plant, extra_delay=e) for e in (0.0, 0.5e-3, 1e-3)]
-    k = np.arange(8) * 1e-3
-    y = [control.step_response(P[:, 0], T=k).outputs[2] for P in loops]  # beta
-    assert np.all(np.abs(y[0][2:]) >= np.abs(y[1][2:])) and np.all(np.abs(y[1][2:]) >= np.abs(y[2][2:]))
+def _held_input(A, B, t):
+    """``(e^{A t}, int_0^t e^{A s} ds B)`` from scipy's expm of the augmented matrix ``[[A, B], [0, 0]] t``."""
+    n, m = A.shape[0], B.shape[1]
+    E = scipy.linalg.expm(np.block([[A, B], [np.zeros((m, n + m))]]) * t)
+    return E[:n, :n], E[:n, n:]
+
+
+def _series_servo(P, servo):
+    """``(A, B, C)`` of the command channel of ``P`` with ``servo`` (None, or a first-order tau) in series."""
+    A, B, C = P.A, P.B[:, :1], P.C
+    if servo is None:
+        return A, B, C
+    n = A.shape[0]
+    A = np.block([[A, B], [np.zeros((1, n)), np.array([[-1 / servo]])]])
+    return A, np.r_[np.zeros((n, 1)), [[1 / servo]]], np.hstack([C, np.zeros((C.shape[0], 1))])
+
+
+@pytest.mark.parametrize("delay_samples, extra, tau", [
+    (0, 0.25, None), (0, 0.5, None), (1, 0.5, None), (1, 0.8, None), (2, 1.3, None), (1, 0.4, 5e-3),
+], ids=["0+0.25", "0+0.5", "1+0.5", "1+0.8", "2+1.3", "1+0.4_servo"])
+def test_fractional_extra_delay_splits_the_hold_interval(plant, delay_samples, extra, tau):
+    """The modified z-transform: a total command delay ``(n0 + delta) Ts`` (``n0`` whole, ``0 < delta < 1``)
+    behind a zero-order hold gives exactly ``x[k+1] = Ad x[k] + Gamma1 u[k-n0-1] + Gamma0 u[k-n0]`` with
+    ``Gamma0 = int_0^{(1-delta) Ts} e^{A s} ds B`` and ``Gamma1 = e^{A (1-delta) Ts} int_0^{delta Ts} e^{A s} ds B``
+    (the older command held over the first ``delta Ts`` of the sample, the newer one over the rest). The
+    response of the library's discrete plant to a random command sequence must be that recursion's."""
+    Ts = 1e-3
+    servo = Servo.ideal() if tau is None else Servo.first_order(tau)
+    Pd = DigitalLoop(Ts=Ts, delay_samples=delay_samples, servo=servo).discretize(plant, extra_delay=extra * Ts)
+    A, B, C = _series_servo(plant[["h", "alpha", "beta"], ["hinge_moment", "gust"]], tau)
+    n0, delta = int(math.floor(extra)) + delay_samples, extra - math.floor(extra)
+    Ad, _ = _held_input(A, B, Ts)
+    E_new, gamma0 = _held_input(A, B, (1 - delta) * Ts)
+    gamma1 = E_new @ _held_input(A, B, delta * Ts)[1]
+    assert gamma0 + gamma1 == pytest.approx(_held_input(A, B, Ts)[1], rel=1e-9, abs=1e-14)  # one full hold
+    steps = 40
+    u = np.random.default_rng(7).standard_normal(steps)
+    past = lambda j: u[j] if j >= 0 else 0.0  # noqa: E731
+    x, ref = np.zeros((A.shape[0], 1)), []
+    for k in range(steps):
+        ref.append((C @ x)[:, 0])
+        x = Ad @ x + gamma1 * past(k - n0 - 1) + gamma0 * past(k - n0)
+    z, ours = np.zeros(Pd.nstates), []
+    for k in range(steps):  # the library's plant, run as it stands (gust input zero)
+        ours.append(Pd.C @ z + Pd.D[:, 0] * u[k])
+        z = Pd.A @ z + Pd.B[:, 0] * u[k]
+    ref, ours = np.array(ref), np.array(ours)
+    assert np.abs(ref[n0 + 1:]).max(axis=0).min() > 0  # every output responds
+    for i in range(3):  # per output (h in m, alpha and beta in rad)
+        np.testing.assert_allclose(ours[:, i], ref[:, i], rtol=1e-9, atol=1e-10 * np.abs(ref[:, i]).max())
+
+
+def test_extra_delay_must_be_non_negative(plant):
     with pytest.raises(ValueError, match="extra_delay"):
         DigitalLoop().discretize(plant, extra_delay=-1e-3)

@@ -14,7 +14,7 @@ from conftest import U_F_PETERS
 from aeroctl.controllers import nmpc_solver
 from aeroctl.controllers.digital import design_digital_lqg
 from aeroctl.controllers.estimators import ExtendedKalmanFilter, MovingHorizonEstimator
-from aeroctl.controllers.nmpc import FreeplayNMPC
+from aeroctl.controllers.nmpc import NMPC_WEIGHTS, FreeplayNMPC, _nmpc_weights
 from aeroctl.controllers.nmpc_model import PredictionModel
 from aeroctl.controllers.nmpc_solver import SolveResult
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
@@ -201,6 +201,42 @@ def test_nmpc_bad_input():
     with pytest.raises(ValueError, match="every"):
         simulate_loop(ctl, loop_plant(ROM, 10.0, _ideal_loop(0.01), HINGE), _ideal_loop(0.01), np.zeros(8),
                       t_end=0.1)
+
+
+@pytest.mark.parametrize("weights, error, match", [
+    ({"u": 0.0}, ValueError, r"weight\['u'\] must be > 0.*got 0\.0"),
+    ({"u": -1e-3}, ValueError, r"weight\['u'\] must be > 0"),
+    ({"h": -1.0}, ValueError, r"weight\['h'\] must be >= 0.*got -1\.0"),
+    ({"rates": -1e-9}, ValueError, r"weight\['rates'\] must be >= 0"),
+    ({"alpha": math.nan}, ValueError, r"weight\['alpha'\] must be finite"),
+    ({"u": math.inf}, ValueError, r"weight\['u'\] must be finite"),
+    ({"beta": "100"}, TypeError, r"weight\['beta'\] must be a real number"),
+    ({"beta": True}, TypeError, r"weight\['beta'\] must be a real number"),
+    ({"U": 1.0}, ValueError, r"unknown weight 'U'; known: h, alpha, beta, rates, u"),
+    ([("u", 1.0)], TypeError, r"weights must be a dict or None"),
+], ids=["u_zero", "u_negative", "h_negative", "rates_negative", "nan", "inf", "string", "bool", "unknown_key",
+        "not_a_dict"])
+def test_bad_weights_are_refused_before_the_solver_is_built(monkeypatch, weights, error, match):
+    """Each weight finite and >= 0, the hinge-moment weight ``u`` > 0, only the documented keys; the check runs
+    before the (slow) CasADi problem is built."""
+    def no_build(*args, **kwargs):
+        raise AssertionError("the solver was built before the weights were checked")
+
+    monkeypatch.setattr("aeroctl.controllers.nmpc.ShootingProblem", no_build)
+    with pytest.raises(error, match=match):
+        FreeplayNMPC(ROM, 10.0, HINGE, weights=weights)
+    with pytest.raises(error, match=match):
+        _nmpc_weights(weights)
+
+
+def test_zero_state_weights_are_allowed_and_merged_over_the_documented_defaults():
+    """A zero state or rate weight drops that term; only ``u`` must be positive. Defaults as documented."""
+    assert NMPC_WEIGHTS == {"h": 1.0, "alpha": 1.0, "beta": 100.0, "rates": 0.05, "u": 1e-3}
+    assert _nmpc_weights(None) == NMPC_WEIGHTS
+    got = _nmpc_weights({"h": 0, "alpha": 0.0, "rates": 0.0, "u": 2e-3})
+    assert got == {"h": 0.0, "alpha": 0.0, "beta": 100.0, "rates": 0.0, "u": 2e-3}
+    assert all(type(v) is float for v in got.values())
+    assert NMPC_WEIGHTS["h"] == 1.0  # the defaults are not modified
 
 
 def test_codegen_without_a_compiler_degrades_to_the_interpreted_solver_with_a_warning(monkeypatch):

@@ -55,13 +55,20 @@ OBSERVE_S = 0.05
 NMPC_WEIGHTS = {"h": 1.0, "alpha": 1.0, "beta": 100.0, "rates": 0.05, "u": 1e-3}
 
 
-def _weight_value(name, value):
-    """A weight is finite and >= 0; the hinge-moment weight ``u`` is > 0."""
-    value = check_finite(name, value)
-    positive = name.endswith("['u']")
-    if value < 0 or (positive and value == 0):
-        raise ValueError(f"{name} must be {'> 0' if positive else '>= 0'}, got {value}")
-    return value
+#: Weights that must be > 0 (the rest must be >= 0): the hinge-moment weight keeps the problem well posed.
+_POSITIVE_WEIGHTS = ("u",)
+
+
+def _nmpc_weights(weights) -> dict:
+    """:data:`NMPC_WEIGHTS` updated by ``weights``: unknown keys refused, each weight finite and >= 0, ``u`` > 0."""
+    out = merge_options("weight", weights, NMPC_WEIGHTS, check=check_finite)
+    for key, value in out.items():
+        if key in _POSITIVE_WEIGHTS and value <= 0:
+            raise ValueError(f"weight[{key!r}] must be > 0 (it weights the hinge-moment command; the terminal "
+                             f"LQR's Riccati equation needs it positive), got {value}")
+        if value < 0:
+            raise ValueError(f"weight[{key!r}] must be >= 0 (0 drops the term), got {value}")
+    return out
 
 
 class FreeplayNMPC:
@@ -137,7 +144,7 @@ class FreeplayNMPC:
         self.hinge_limit = loop.hinge_limit if hinge_limit is None else check_positive("hinge_limit", hinge_limit)
         if self.hinge_limit > loop.hinge_limit * (1 + 1e-12):
             raise ValueError(f"hinge_limit={self.hinge_limit} exceeds the loop's saturation {loop.hinge_limit} N m/m")
-        self.weights = merge_options("weight", weights, NMPC_WEIGHTS, check=_weight_value)
+        self.weights = _nmpc_weights(weights)
         self.prediction = pred = PredictionModel(model, self.U, hinge, loop, smoothing)
         self.model = pred.model
         self.time_budget = self.dt if time_budget == "period" else (
