@@ -3,7 +3,7 @@
 Built on :mod:`aeroctl.margins` (the margins at one airspeed):
 
 * :func:`clearance`: :func:`~aeroctl.margins.loop_margins` at each airspeed,
-  stability with the flap spring lost, and the worst values;
+  stability with the flap spring lost, and the worst values (:func:`worst_case`);
 * :func:`stable_ranges`: the speed intervals where every closed-loop damping
   ratio is above a floor (default 0.5 %), not merely ``|z| < 1``;
 * :func:`sampled_first_loss`: first loss of stability per effective flap stiffness;
@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-import scipy.optimize
-
+from aeroctl._ranges import speed_ranges, sweep_limits
 from aeroctl._validate import check_finite, check_positive
 from aeroctl.flap_controller import FlapController
 from aeroctl.loop import DigitalLoop
@@ -25,8 +23,8 @@ from aeroctl.margins import loop_margins, min_damping
 from aeroctl.model import AeroelasticModel
 from aeroctl.sampled import closed_loop_poles, is_stable, resolve_loop
 
-__all__ = ["REQUIREMENTS", "DAMPING_FLOOR", "MARGIN_BAND", "KEY_RATIOS", "clearance", "stable_ranges",
-           "sampled_first_loss", "requirement_check"]
+__all__ = ["REQUIREMENTS", "DAMPING_FLOOR", "MARGIN_BAND", "KEY_RATIOS", "WORST_KEYS", "clearance", "worst_case",
+           "stable_ranges", "sampled_first_loss", "requirement_check"]
 
 #: Default damping floor of a "stable" speed range [-] (0.5 %).
 DAMPING_FLOOR = 0.005
@@ -67,30 +65,15 @@ def stable_ranges(controller: FlapController, model: AeroelasticModel | None = N
     list of (float, float)
         Intervals ``(lo, hi)``; ``hi = U_max`` if the floor still holds there.
     """
-    U_min, U_max, dU = (check_positive(n, v) for n, v in (("U_min", U_min), ("U_max", U_max), ("dU", dU)))
+    U_min, U_max, dU = sweep_limits(U_min, U_max, dU)
     floor = check_finite("damping_floor", damping_floor)
     if not 0 <= floor < 1:
         raise ValueError(f"damping_floor must be in [0, 1), got {floor}")
-    if U_max <= U_min:
-        raise ValueError(f"U_max={U_max} must exceed U_min={U_min}")
 
-    def g(u):
+    def excess(u):
         return min_damping(controller, u, model, loop) - floor
 
-    U = np.linspace(U_min, U_max, int(math.ceil((U_max - U_min) / dU)) + 1)
-    ok = np.array([g(u) >= 0 for u in U])
-    ranges, lo = [], (U_min if ok[0] else None)
-    for i in range(1, len(U)):
-        if ok[i] != ok[i - 1]:
-            edge = scipy.optimize.brentq(g, U[i - 1], U[i], xtol=1e-5)
-            if ok[i]:
-                lo = edge
-            else:
-                ranges.append((float(lo), float(edge)))
-                lo = None
-    if lo is not None:
-        ranges.append((float(lo), float(U_max)))
-    return ranges
+    return speed_ranges(excess, lambda g: g >= 0, U_min, U_max, dU, xtol=1e-5)
 
 
 def sampled_first_loss(controller: FlapController, nu_grid=tuple(i / 10 for i in range(11)), U_min: float = 1.0,
@@ -122,9 +105,37 @@ def sampled_first_loss(controller: FlapController, nu_grid=tuple(i / 10 for i in
     return {"per_nu": per, "worst_m_s": min(per.values())}
 
 
-_WORST = {"gain_margin_dB": min, "gain_margin_up_dB": min, "gain_margin_down_dB": min, "phase_margin_deg": min,
-          "delay_margin_s": min, "disk_gain_margin_dB": min, "disk_phase_margin_deg": min,
-          "min_damping_ratio": min}
+#: The keys of a :func:`~aeroctl.margins.loop_margins` row that :func:`worst_case` summarises by their minimum.
+WORST_KEYS = ("gain_margin_dB", "gain_margin_up_dB", "gain_margin_down_dB", "phase_margin_deg", "delay_margin_s",
+              "disk_gain_margin_dB", "disk_phase_margin_deg", "min_damping_ratio")
+
+
+def worst_case(rows, keys=WORST_KEYS, nu0: bool = True) -> dict:
+    """The worst values over clearance rows: the minimum of each of ``keys``, and whether every row is stable.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        :func:`~aeroctl.margins.loop_margins` rows (with ``nu0_stable`` if ``nu0``), at least one.
+    keys : sequence of str
+        The margins [dB, deg, s] and damping ratio [-] to take the minimum of.
+    nu0 : bool
+        Also report ``nu0_all_stable`` (every row's ``nu0_stable``).
+
+    Returns
+    -------
+    dict
+        ``{key: min over rows (float)}`` for each of ``keys``, then
+        ``all_stable`` [and ``nu0_all_stable``].
+    """
+    rows = list(rows)
+    if not rows:
+        raise ValueError("rows must hold at least one clearance row")
+    worst = {key: float(min(r[key] for r in rows)) for key in keys}
+    worst["all_stable"] = all(r["stable"] for r in rows)
+    if nu0:
+        worst["nu0_all_stable"] = all(r["nu0_stable"] for r in rows)
+    return worst
 
 
 def clearance(controller: FlapController, speeds, model: AeroelasticModel | None = None,
@@ -166,11 +177,7 @@ def clearance(controller: FlapController, speeds, model: AeroelasticModel | None
         if nu0:
             row["nu0_stable"] = is_stable(closed_loop_poles(controller, U, model0, loop), loop.Ts)
         rows.append(row)
-    worst = {key: float(fn(r[key] for r in rows)) for key, fn in _WORST.items()}
-    worst["all_stable"] = all(r["stable"] for r in rows)
-    if nu0:
-        worst["nu0_all_stable"] = all(r["nu0_stable"] for r in rows)
-    return {"rows": rows, "worst": worst}
+    return {"rows": rows, "worst": worst_case(rows, nu0=nu0)}
 
 
 def requirement_check(rows, ratios) -> dict:

@@ -29,8 +29,8 @@ import math
 
 import control
 import numpy as np
-import scipy.optimize
 
+from aeroctl._ranges import speed_ranges
 from aeroctl._validate import check_finite, check_positive
 from aeroctl.flap_controller import APPLIED, CONTROLLER_KINDS, MEASURED, FlapController
 from aeroctl.lti import to_statespace
@@ -183,27 +183,11 @@ def stable_ranges(controller: FlapController, model: AeroelasticModel | None = N
         Stable intervals ``(lo, hi)``; ``hi = U_max`` if still stable there.
     """
     model = _check(controller, model)
-    U_min, U_max, dU = (check_positive(n, v) for n, v in (("U_min", U_min), ("U_max", U_max), ("dU", dU)))
-    if U_max <= U_min:
-        raise ValueError(f"U_max={U_max} must exceed U_min={U_min}")
-    U = np.linspace(U_min, U_max, int(math.ceil((U_max - U_min) / dU)) + 1)
-    s = spectral_abscissa_sweep(controller, U, model)
 
-    def f(u):
+    def abscissa(u):
         return float(np.max(closed_loop_poles(controller, u, model).real))
 
-    ranges, lo = [], (U_min if s[0] < 0 else None)
-    for i in range(1, len(U)):
-        if (s[i - 1] < 0) != (s[i] < 0):
-            edge = scipy.optimize.brentq(f, U[i - 1], U[i], xtol=1e-6)
-            if s[i] < 0:
-                lo = edge
-            else:
-                ranges.append((lo, edge))
-                lo = None
-    if lo is not None:
-        ranges.append((lo, U_max))
-    return ranges
+    return speed_ranges(abscissa, lambda s: s < 0, U_min, U_max, dU, xtol=1e-6)
 
 
 def first_loss_speed(controller: FlapController, model: AeroelasticModel | None = None, U_min: float = 1.0,

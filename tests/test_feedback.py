@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from conftest import U_F_PIN_RTOL
 
+from aeroctl._ranges import speed_ranges
 from aeroctl.controllers import design_lqr
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
 from aeroctl.feedback import (
@@ -22,6 +23,7 @@ from aeroctl.feedback import (
 from aeroctl.flutter import flutter_speed
 from aeroctl.loop import DigitalLoop, Servo
 from aeroctl.model import AeroelasticModel
+from aeroctl.section import TypicalSection
 
 MODEL = AeroelasticModel()
 
@@ -54,6 +56,22 @@ def test_stable_ranges_report_an_unstable_start():
     model0 = MODEL.with_(flap_stiffness=0.0)  # no flap spring: the open loop is unstable at low speed
     r = stable_ranges(_zero_controller(model0), U_min=1.0, U_max=10.0, dU=0.05)
     assert r[0][0] == 1.0 and r[0][1] == pytest.approx(flutter_speed(model0).speed_m_s, abs=1e-4)
+
+
+def test_the_shared_sweep_finds_the_known_edges_of_a_sine():
+    """sin >= 0 on [1, pi] and [2 pi, 3 pi], < 0 on [pi, 2 pi] and [3 pi, 10]: edges to xtol, ends as given."""
+    up = speed_ranges(math.sin, lambda v: v >= 0, 1.0, 10.0, 0.1, xtol=1e-9)
+    down = speed_ranges(math.sin, lambda v: v < 0, 1.0, 10.0, 0.1, xtol=1e-9)
+    assert len(up) == 2 and len(down) == 2
+    assert up[0][0] == 1.0 and down[1][1] == 10.0
+    edges = [up[0][1], up[1][0], up[1][1]]
+    assert edges == pytest.approx([math.pi, 2 * math.pi, 3 * math.pi], abs=1e-8)
+    assert [down[0][0], down[0][1], down[1][0]] == pytest.approx(edges, abs=1e-8)
+    assert speed_ranges(math.sin, lambda v: v >= 0, 3.5, 6.0, 0.1, xtol=1e-9) == []  # never holds
+    with pytest.raises(ValueError, match="must exceed"):
+        speed_ranges(math.sin, lambda v: v >= 0, 2.0, 2.0, 0.1, xtol=1e-9)
+    with pytest.raises(ValueError, match="dU"):
+        speed_ranges(math.sin, lambda v: v >= 0, 1.0, 2.0, 0.0, xtol=1e-9)
 
 
 def test_pitch_response_starts_with_the_gain_and_decays(lqr):
@@ -110,8 +128,6 @@ def test_bad_input(lqr):
 
 
 def test_a_locked_flap_cannot_be_controlled():
-    from aeroctl.section import TypicalSection
-
     locked = AeroelasticModel(TypicalSection(flap_locked=True))
     with pytest.raises(ValueError, match="locked"):
         design_lqr(locked, 10.0)

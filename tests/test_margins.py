@@ -18,8 +18,9 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
+from conftest import U_F_PETERS
 
-from aeroctl.clearance import stable_ranges
+from aeroctl.clearance import WORST_KEYS, clearance, stable_ranges, worst_case
 from aeroctl.controllers import design_lqr
 from aeroctl.controllers.digital import design_clearance_lqg
 from aeroctl.controllers.lqr import LQR_DESIGN_RATIO
@@ -31,12 +32,11 @@ from aeroctl.sampled import broken_loop, closed_loop_poles, modal_equivalent, sa
 from aeroctl.simulate import LinearPolicy, loop_plant, simulate_loop
 
 MODEL = AeroelasticModel()
-U_F = 24.1989  # open-loop flutter speed of the reference Peters model [m/s] (tests/test_flutter.py)
 
 
 @pytest.fixture(scope="module")
 def dlqg():
-    return design_clearance_lqg(MODEL, U_F)
+    return design_clearance_lqg(MODEL, U_F_PETERS)
 
 
 def _rho(controller, U, model=MODEL):
@@ -51,7 +51,7 @@ def _scaled(controller, k):
 
 @pytest.mark.parametrize("ratio", [0.5, 1.2])
 def test_gain_margins_by_scaling_the_controller(dlqg, ratio):
-    U = ratio * U_F
+    U = ratio * U_F_PETERS
     m = loop_margins(dlqg, U)
     assert m["stable"]
     k_up = 10 ** (m["gain_margin_up_dB"] / 20)
@@ -64,14 +64,14 @@ def test_gain_margins_by_scaling_the_controller(dlqg, ratio):
 
 
 def test_above_flutter_the_gain_margin_is_two_sided(dlqg):
-    m = loop_margins(dlqg, 1.2 * U_F)
+    m = loop_margins(dlqg, 1.2 * U_F_PETERS)
     assert math.isfinite(m["gain_margin_down_dB"])  # without feedback the wing flutters
-    assert _rho(_scaled(dlqg, 1e-3), 1.2 * U_F) > 1
+    assert _rho(_scaled(dlqg, 1e-3), 1.2 * U_F_PETERS) > 1
 
 
 @pytest.mark.parametrize("ratio", [0.5, 1.0])
 def test_phase_margin_puts_a_pole_on_the_unit_circle(dlqg, ratio):
-    U = ratio * U_F
+    U = ratio * U_F_PETERS
     m = loop_margins(dlqg, U)
     L = broken_loop(dlqg, U)
     pm = math.radians(m["phase_margin_deg"])
@@ -120,13 +120,13 @@ def _rho_with_delay(controller, U, extra_s):
 
 
 def test_resampled_plant_with_zero_extra_delay_is_the_loop(dlqg):
-    assert _rho_with_delay(dlqg, 0.7 * U_F, 0.0) == pytest.approx(_rho(dlqg, 0.7 * U_F), abs=1e-9)
+    assert _rho_with_delay(dlqg, 0.7 * U_F_PETERS, 0.0) == pytest.approx(_rho(dlqg, 0.7 * U_F_PETERS), abs=1e-9)
 
 
 @pytest.mark.parametrize("ratio", [0.5, 1.2])
 def test_delay_margin_by_resampling_with_an_extra_input_delay(dlqg, ratio):
     """The reported margin is where this independent resampling loses stability (to 1 %)."""
-    U = ratio * U_F
+    U = ratio * U_F_PETERS
     m = loop_margins(dlqg, U)
     dm = m["delay_margin_s"]
     assert _rho_with_delay(dlqg, U, 0.99 * dm) < 1 < _rho_with_delay(dlqg, U, 1.01 * dm)
@@ -136,9 +136,9 @@ def test_delay_margin_by_resampling_with_an_extra_input_delay(dlqg, ratio):
 
 def test_continuous_lqr_sampled_at_1kHz_is_unstable_and_the_simulation_agrees():
     """Today's failure, caught: the continuous LQR in the default loop; growth rate from the exact plant."""
-    ctrl = design_lqr(MODEL, LQR_DESIGN_RATIO * U_F)
+    ctrl = design_lqr(MODEL, LQR_DESIGN_RATIO * U_F_PETERS)
     loop = DigitalLoop().replace(hinge_limit=1e6)  # saturation out of the way: the linear growth rate
-    U = 0.49 * U_F
+    U = 0.49 * U_F_PETERS
     poles = closed_loop_poles(ctrl, U, loop=loop)
     rho = float(np.abs(poles).max())
     assert rho > 1
@@ -158,7 +158,7 @@ def test_digital_lqg_is_stable_in_the_time_simulation_with_saturation(dlqg, rati
     Above U_f a saturated loop recovers only from disturbances small enough for the limited authority (a 2 deg
     pitch at 1.2 U_f diverges): the linear analysis says nothing about that region of attraction.
     """
-    U = ratio * U_F
+    U = ratio * U_F_PETERS
     assert _rho(dlqg, U) < 1
     loop = dlqg.loop
     plant = loop_plant(MODEL, U, loop)
@@ -177,6 +177,30 @@ def test_stable_ranges_edges_have_the_floor_damping(dlqg):
     assert min_damping(dlqg, hi) == pytest.approx(0.005, abs=1e-4)
     plain = stable_ranges(dlqg, U_min=1.0, U_max=40.0, dU=0.25, damping_floor=0.0)
     assert plain[0][1] >= hi
+
+
+def test_worst_case_takes_the_smallest_value_of_each_row():
+    """Hand-made rows: each minimum from another row; one unstable row, one spring-lost failure."""
+    rows = [{k: 10.0 + i for i, k in enumerate(WORST_KEYS)} for _ in range(3)]
+    for j, k in enumerate(WORST_KEYS):
+        rows[j % 3][k] = -1.0 - j
+    for r, stable, nu0 in zip(rows, (True, False, True), (True, True, False)):
+        r.update(stable=stable, nu0_stable=nu0)
+    w = worst_case(rows)
+    assert list(w) == list(WORST_KEYS) + ["all_stable", "nu0_all_stable"]
+    assert [w[k] for k in WORST_KEYS] == [-1.0 - j for j in range(len(WORST_KEYS))]
+    assert w["all_stable"] is False and w["nu0_all_stable"] is False
+    some = worst_case(rows[2:], keys=("phase_margin_deg",), nu0=False)
+    assert some == {"phase_margin_deg": 10.0 + WORST_KEYS.index("phase_margin_deg"), "all_stable": True}
+    with pytest.raises(ValueError, match="at least one"):
+        worst_case([])
+
+
+def test_clearance_worst_is_the_minimum_over_its_rows(dlqg):
+    c = clearance(dlqg, [0.5 * U_F_PETERS, 1.2 * U_F_PETERS])
+    for key in ("gain_margin_dB", "phase_margin_deg", "delay_margin_s", "min_damping_ratio"):
+        assert c["worst"][key] == min(r[key] for r in c["rows"])
+    assert c["worst"]["all_stable"] and c["worst"]["nu0_all_stable"] == all(r["nu0_stable"] for r in c["rows"])
 
 
 def test_analyses_refuse_what_is_not_a_controller_loop_or_model(dlqg):

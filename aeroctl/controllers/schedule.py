@@ -27,7 +27,7 @@ import control
 import numpy as np
 
 from aeroctl._validate import check_finite, check_positive
-from aeroctl.clearance import clearance
+from aeroctl.clearance import WORST_KEYS, clearance, worst_case
 from aeroctl.controllers.digital import DLQG_VARIANTS, design_digital_lqg
 from aeroctl.flap_controller import FlapController
 from aeroctl.loop import DigitalLoop
@@ -40,6 +40,9 @@ __all__ = ["SCHEDULE_DEFAULTS", "ScheduledController", "design_scheduled_lqg", "
 #: (local designs with the fixed "clearance" tuning keep only 3 dB of gain margin; see designs/control.md).
 SCHEDULE_DEFAULTS = {"weights": DLQG_VARIANTS["margins"]["weights"], "noise": DLQG_VARIANTS["margins"]["noise"],
                      "flap_stiffness": DLQG_VARIANTS["margins"]["design"]["flap_stiffness"]}
+#: The worst values :func:`frozen_clearance` reports: those of :func:`aeroctl.clearance.clearance` but the
+#: one-sided gain margins (``gain_margin_dB`` is already the smaller of the two).
+_FROZEN_WORST_KEYS = tuple(k for k in WORST_KEYS if k not in ("gain_margin_up_dB", "gain_margin_down_dB"))
 
 
 @dataclass(frozen=True)
@@ -139,16 +142,11 @@ def frozen_clearance(schedule: ScheduledController, speeds, model: AeroelasticMo
     Returns
     -------
     dict
-        As :func:`aeroctl.clearance.clearance`.
+        As :func:`aeroctl.clearance.clearance`, but ``worst`` leaves out the
+        one-sided gain margins.
     """
     rows = [clearance(schedule.at(U), [U], model=model, nu0=nu0)["rows"][0] for U in speeds]
-    keys = ("gain_margin_dB", "phase_margin_deg", "delay_margin_s", "disk_gain_margin_dB", "disk_phase_margin_deg",
-            "min_damping_ratio")
-    worst = {k: float(min(r[k] for r in rows)) for k in keys}
-    worst["all_stable"] = all(r["stable"] for r in rows)
-    if nu0:
-        worst["nu0_all_stable"] = all(r["nu0_stable"] for r in rows)
-    return {"rows": rows, "worst": worst}
+    return {"rows": rows, "worst": worst_case(rows, _FROZEN_WORST_KEYS, nu0=nu0)}
 
 
 def ramp_response(schedule: ScheduledController, U_start: float, U_end: float, duration: float,
