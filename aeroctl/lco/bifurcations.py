@@ -263,8 +263,8 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
                     start = corrected[s_near][0] + (s - s_near) * t_a
             try:
                 corrected[s] = prob.correct(start, t_a, v_a, s, tol, 12)
-            except ShootingError:  # too far from every known point (a long step): march to it in sub-steps
-                corrected[s] = _march(s)
+            except (ShootingError, np.linalg.LinAlgError):  # too far from the known points (a long step):
+                corrected[s] = _march(s)  # march to it in sub-steps
         return corrected[s]
 
     def _march(s):
@@ -279,7 +279,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
                     out = prob.correct(v_last + guess(q) - guess(q_last), t_a, v_a, q, tol, 12)
                     q_last, v_last = q, out[0]
                 return out
-            except ShootingError:
+            except (ShootingError, np.linalg.LinAlgError):
                 continue
         raise ShootingError(f"no orbit corrected at arclength {s:.3g} between the two points")
 
@@ -307,7 +307,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         try:
             s = _root(g, lo, s_b, _XTOL * abs(s_b - lo), known, first, slope)
             v, x_end, Phi, it = at(s)
-        except (RuntimeError, ShootingError):
+        except (RuntimeError, ShootingError, np.linalg.LinAlgError):  # not located: no point reported
             return
         o = prob.orbit(v, x_end, Phi, it)
         m = complex(mult(o)) if mult is not None else complex(math.nan)
