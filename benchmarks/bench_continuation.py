@@ -68,12 +68,12 @@ def main(argv=None):
     U_f = flutter_speed(model).speed_m_s
     ratios = np.round(np.linspace(args.lo, args.hi, speeds), 6)
 
+    hinge = FreeplayHinge.from_deg(args.gap_deg)
     t0, c0 = time.perf_counter(), time.process_time()
-    sweeps = [sweep(model, args.gap_deg, ratios, direction=d, U_f=U_f, t_transient=t_part, t_record=t_part)
+    sweeps = [sweep(model, hinge, ratios * U_f, direction=d, U_f=U_f, t_transient=t_part, t_record=t_part)
               for d in ("up", "down")]
     t_sweep, c_sweep = time.perf_counter() - t0, time.process_time() - c0
 
-    hinge = FreeplayHinge.from_deg(args.gap_deg)
     t0, c0 = time.perf_counter(), time.process_time()
     found = trace_branches(model, hinge, [0.3 * U_f, 0.4 * U_f, 0.5 * U_f], args.lo * U_f, args.hi * U_f,
                            t_settle=args.t_settle, ds_max=args.ds_max)
@@ -95,7 +95,8 @@ def main(argv=None):
         "sweep": {"speeds": speeds, "directions": 2, "seconds_per_speed": 2 * t_part, "time_s": t_sweep,
                   "cpu_s": c_sweep,
                   "step_U_ratio": float(ratios[1] - ratios[0]),
-                  "boundaries_up": regime_boundaries(sweeps[0]), "boundaries_down": regime_boundaries(sweeps[1])},
+                  "boundaries_up": _ratios(regime_boundaries(sweeps[0]), U_f),
+                  "boundaries_down": _ratios(regime_boundaries(sweeps[1]), U_f)},
         "continuation": {"branches": branches, "points": n_points, "time_s": t_cont,
                          "cpu_s": c_cont, "ds_max": args.ds_max, "seed_t_settle_s": args.t_settle,
                          "time_per_point_s": t_cont / n_points,
@@ -113,13 +114,19 @@ def main(argv=None):
     print(json.dumps(out, indent=2))
 
 
+def _ratios(boundaries, U_f):
+    """Regime boundaries [m/s] as ``U / U_f`` (this benchmark reports ratios)."""
+    return {k: None if v is None else v / U_f for k, v in boundaries.items()}
+
+
 def _three_gaps(model, U_f, ratios, t_part, gap_deg, found, c_sweep, c_cont):
     """The sweeps of the other two gaps of Figs. 9-10 against scaling the branches (CPU seconds)."""
     others = [g for g in (1.15, 1.83, 2.12) if abs(g - gap_deg) > 1e-9]
     c0 = time.process_time()
     for g in others:
         for d in ("up", "down"):
-            sweep(model, g, ratios, direction=d, U_f=U_f, t_transient=t_part, t_record=t_part)
+            sweep(model, FreeplayHinge.from_deg(g), ratios * U_f, direction=d, U_f=U_f, t_transient=t_part,
+                  t_record=t_part)
     c_more = time.process_time() - c0
     c0 = time.process_time()
     scaled = [[b.scaled(g / gap_deg) for b in found.branches] for g in others]

@@ -11,7 +11,7 @@ import json
 import numpy as np
 
 from aeroctl.flutter import flutter_speed
-from aeroctl.freeplay import PAPER_GAPS_DEG
+from aeroctl.freeplay import PAPER_GAPS_DEG, FreeplayHinge
 from aeroctl.lco import regime_boundaries, sweep
 from aeroctl.model import AeroelasticModel
 from aeroctl.section import TypicalSection
@@ -26,12 +26,14 @@ def main():
         "exact flap loads (Theodorsen)": AeroelasticModel(kind="rom", M=4, flap_loads="exact"),
         "no structural damping": AeroelasticModel(undamped, kind="rom", M=4),
     }
+    hinge = FreeplayHinge.from_deg(PAPER_GAPS_DEG[-1])
     out = {}
     for name, model in variants.items():
         U_f = flutter_speed(model).speed_m_s
         out[name] = {"U_f_m_s": U_f}
-        for direction, r in (("up", ratios), ("down", ratios[::-1])):
-            out[name][direction] = regime_boundaries(sweep(model, PAPER_GAPS_DEG[-1], r, direction=direction, U_f=U_f))
+        for direction in ("up", "down"):
+            edges = regime_boundaries(sweep(model, hinge, ratios * U_f, direction=direction, U_f=U_f))  # [m/s]
+            out[name][direction] = {k: None if U is None else round(U / U_f, 6) for k, U in edges.items()}
     print(json.dumps(out, indent=1))
 
 

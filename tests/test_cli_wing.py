@@ -97,8 +97,9 @@ def test_bifurcation(capsys, wing, wing_file):
     d = cli_json(capsys, "bifurcation", "--wing", wing_file, "--gap-deg", "1.0", "--ratios", "0.3,0.6",
                  "--directions", "up", "--t-transient", "3", "--t-record", "3")
     model = AeroelasticModel(wing, kind="rom", M=4)
-    (api,) = bifurcation(model, [1.0], [0.3, 0.6], directions=("up",), t_transient=3.0, t_record=3.0,
-                         U_f=aeroctl.flutter_speed(AeroelasticModel(wing)).speed_m_s)
+    U_f = aeroctl.flutter_speed(AeroelasticModel(wing)).speed_m_s
+    (api,) = bifurcation(model, [FreeplayHinge.from_deg(1.0)], [0.3 * U_f, 0.6 * U_f], directions=("up",),
+                         t_transient=3.0, t_record=3.0, U_f=U_f)
     ref = api.as_dict(wing.b)
     assert d["branches"][0]["regime"] == ref["regime"]
     assert d["branches"][0]["rms_normalised"]["beta"] == pytest.approx(ref["rms_normalised"]["beta"], rel=1e-9)

@@ -6,7 +6,16 @@ import numpy as np
 import pytest
 
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, FreeplayResponse, edge_initial_state
-from aeroctl.lco import analyze, bifurcation, cycle_rms, poincare_crossings, regime_boundaries, sweep
+from aeroctl.lco import (
+    LcoMetrics,
+    SweepBranch,
+    analyze,
+    bifurcation,
+    cycle_rms,
+    poincare_crossings,
+    regime_boundaries,
+    sweep,
+)
 
 B = 0.127
 
@@ -70,7 +79,8 @@ def test_analyze_rejects_bad_delta():
 def test_paper_regime_sequence(rom4, U_f):
     """Flap released from the gap edge, path-following up in U (paper "Nonlinear Analysis")."""
     ratios = [0.12, 0.30, 0.40, 0.60, 0.80, 0.98, 1.03]
-    br = sweep(rom4, 2.12, ratios, U_f=U_f, t_transient=20.0, t_record=10.0)
+    br = sweep(rom4, FreeplayHinge.from_deg(2.12), [r * U_f for r in ratios], U_f=U_f, t_transient=20.0,
+               t_record=10.0)
     reg = dict(zip(br.U_ratio, br.regimes))
     met = dict(zip(br.U_ratio, br.metrics))
     amp = {r: m.normalised(math.radians(2.12), B) for r, m in met.items()}
@@ -88,7 +98,8 @@ def test_paper_regime_sequence(rom4, U_f):
 
 def test_sweep_amplitudes_scale_with_the_gap(rom4, U_f):
     """Normalised amplitudes of two gaps coincide (exact homogeneity of the law)."""
-    a, b = (sweep(rom4, g, [0.3, 0.7], U_f=U_f, t_transient=5.0, t_record=5.0) for g in (1.15, 2.12))
+    a, b = (sweep(rom4, FreeplayHinge.from_deg(g), [0.3 * U_f, 0.7 * U_f], U_f=U_f, t_transient=5.0, t_record=5.0)
+            for g in (1.15, 2.12))
     for dof in ("alpha", "beta", "h"):
         assert np.allclose(a.normalised(B)[dof], b.normalised(B)[dof], rtol=1e-6)
     assert a.regimes == b.regimes
@@ -97,24 +108,109 @@ def test_sweep_amplitudes_scale_with_the_gap(rom4, U_f):
 def test_bifurcation_uses_the_given_executor(rom4, U_f, counting_executor):
     Counting = counting_executor
     with Counting(max_workers=2) as ex:
-        branches = bifurcation(rom4, [2.12], [0.3, 0.6], executor=ex, U_f=U_f,
+        branches = bifurcation(rom4, [FreeplayHinge.from_deg(2.12)], [0.3 * U_f, 0.6 * U_f], executor=ex, U_f=U_f,
                                t_transient=4.0, t_record=4.0)
     assert Counting.submitted == 2
+    assert [(b.hinge, b.direction) for b in branches] == [(FreeplayHinge.from_deg(2.12), "up"),
+                                                          (FreeplayHinge.from_deg(2.12), "down")]
+    assert list(branches[1].U) == [0.6 * U_f, 0.3 * U_f]  # SI inside
+    # the paper's coordinates are derived, and they are exactly the numbers converted at the edge
     assert [(b.gap_deg, b.direction) for b in branches] == [(2.12, "up"), (2.12, "down")]
     assert list(branches[1].U_ratio) == [0.6, 0.3]
+    d = branches[1].as_dict(B)
+    assert list(d) == ["gap_deg", "direction", "U_f_m_s", "U_ratio", "regime", "period_k", "frequency_hz",
+                       "rms_normalised"]
+    assert (d["gap_deg"], d["U_f_m_s"], d["U_ratio"]) == (2.12, U_f, [0.6, 0.3])
     bounds = regime_boundaries(branches[0])
     assert set(bounds) == {"lco_onset", "jump", "divergence"}
 
 
+def test_sweep_in_si_is_the_run_built_by_hand(rom4, U_f):
+    """One speed in m/s: the sweep is the plant run from the gap edge, analysed; the next speed starts
+    from where that run ended."""
+    hinge = FreeplayHinge.from_deg(2.12)
+    U1, U2 = 0.3 * U_f, 0.4 * U_f
+    br = sweep(rom4, hinge, [U2, U1], U_f=U_f, t_transient=20.0, t_record=10.0, max_extend=0)
+    assert br.hinge == hinge and list(br.U) == [U1, U2] and br.U_f == U_f
+    first = FreeplayPlant(rom4, U1, hinge).simulate(edge_initial_state(rom4, hinge), 30.0, 5e-3,
+                                                    beta_bound=100 * hinge.half_width)
+    m1 = analyze(first, hinge.half_width, 20.0)
+    assert m1.regime == "lco"  # so the second speed continues from the first's end state
+    m2 = analyze(FreeplayPlant(rom4, U2, hinge).simulate(first.final_state, 30.0, 5e-3,
+                                                         beta_bound=100 * hinge.half_width), hinge.half_width, 20.0)
+    for got, want in zip(br.metrics, (m1, m2)):
+        assert (got.regime, got.period_k, got.n_cycles) == (want.regime, want.period_k, want.n_cycles)
+        assert got.frequency_hz == pytest.approx(want.frequency_hz, rel=1e-12)
+        for dof in ("alpha", "beta", "h"):
+            assert got.rms[dof] == pytest.approx(want.rms[dof], rel=1e-12)
+    assert br.normalised(B)["beta"][0] == pytest.approx(m1.rms["beta"] / math.radians(2.12), rel=1e-12)
+
+
+def test_sweep_takes_a_preloaded_hinge(rom4, U_f):
+    """An offset gap: the flap starts on delta_hi, the analysis scales by the half-width."""
+    hinge = FreeplayHinge.preloaded(math.radians(1.0), 0.1 * rom4.section.K_beta * math.radians(1.0),
+                                    rom4.section.K_beta)
+    assert hinge.delta_lo > 0
+    U = 0.7 * U_f
+    (got,) = sweep(rom4, hinge, [U], U_f=U_f, t_transient=5.0, t_record=5.0, max_extend=0).metrics
+    x0 = edge_initial_state(rom4, hinge)
+    assert x0[2] == hinge.delta_hi
+    bound = 0.5 * (hinge.delta_lo + hinge.delta_hi) + 100 * hinge.half_width
+    want = analyze(FreeplayPlant(rom4, U, hinge).simulate(x0, 10.0, 5e-3, beta_bound=bound), hinge.half_width, 5.0)
+    assert (got.regime, got.period_k) == (want.regime, want.period_k) and want.regime == "lco"
+    assert got.rms["beta"] == pytest.approx(want.rms["beta"], rel=1e-12)
+    br = SweepBranch(hinge=hinge, direction="up", U_f=U_f, U=[U], metrics=[got])
+    assert br.gap_deg == pytest.approx(1.0, rel=1e-12)
+
+
+def test_regime_boundaries_are_in_m_per_s(U_f):
+    def met(regime, f):
+        return LcoMetrics(regime=regime, period_k=int(regime == "lco"), frequency_hz=f, period_s=math.nan,
+                          rms={}, peak={}, mean={}, n_cycles=0, growth_rate=0.0)
+
+    U = [10.0, 12.0, 14.0, 16.0, 18.0]
+    br = SweepBranch(hinge=FreeplayHinge.from_deg(1.0), direction="down", U_f=U_f, U=U[::-1],
+                     metrics=[met("divergent", math.nan), met("lco", 8.0), met("lco", 3.5), met("lco", 3.0),
+                              met("decay", math.nan)])
+    assert regime_boundaries(br) == {"lco_onset": 11.0, "jump": 15.0, "divergence": 17.0}
+
+
+def test_sweep_refuses_the_old_call_in_degrees_and_ratios(rom4):
+    """Old call sites (half-gap in degrees, U/U_f) fail loudly, saying what to write instead."""
+    with pytest.raises(TypeError, match=r"m/s.*FreeplayHinge\.from_deg\(2\.12\)"):
+        sweep(rom4, 2.12, [0.3], U_f=24.0)
+    with pytest.raises(TypeError, match=r"FreeplayHinge\.from_deg\(2\.12\)"):
+        bifurcation(rom4, [2.12], [0.3], U_f=24.0)
+    with pytest.raises(TypeError, match=r"FreeplayHinge\.from_deg\(1\.15\)"):
+        bifurcation(rom4, 1.15, [0.3], U_f=24.0)
+
+
 def test_sweep_rejects_bad_input(rom4):
+    gap = FreeplayHinge.from_deg(2.12)
+    with pytest.raises(TypeError, match="FreeplayHinge"):
+        sweep(rom4, "2.12", [10.0], U_f=24.0)
+    with pytest.raises(ValueError, match="zero-width"):
+        sweep(rom4, FreeplayHinge.linear(), [10.0], U_f=24.0)
+    with pytest.raises(ValueError, match="zero-width"):
+        sweep(rom4, FreeplayHinge(0.01, 0.01), [10.0], U_f=24.0)
     with pytest.raises(ValueError):
-        sweep(rom4, -1.0, [0.3])
+        sweep(rom4, gap, [10.0], direction="sideways", U_f=24.0)
+    with pytest.raises(ValueError, match="speeds"):
+        sweep(rom4, gap, [-10.0], U_f=24.0)
+    with pytest.raises(ValueError, match="speeds"):
+        sweep(rom4, gap, [], U_f=24.0)
+    with pytest.raises(TypeError, match="speeds"):
+        sweep(rom4, gap, 10.0, U_f=24.0)
+    with pytest.raises(ValueError, match="U_f"):
+        sweep(rom4, gap, [10.0], U_f=0.0)
     with pytest.raises(ValueError):
-        sweep(rom4, 2.12, [0.3], direction="sideways")
-    with pytest.raises(ValueError):
-        sweep(rom4, 2.12, [-0.3])
-    with pytest.raises(ValueError):
-        bifurcation(rom4, [], [0.3])
+        bifurcation(rom4, [], [10.0], U_f=24.0)
+    with pytest.raises(TypeError, match="list"):
+        bifurcation(rom4, gap, [10.0], U_f=24.0)
+    with pytest.raises(ValueError, match="zero-width"):
+        bifurcation(rom4, [gap, FreeplayHinge.linear()], [10.0], U_f=24.0)
+    with pytest.raises(TypeError, match="FreeplayHinge"):
+        SweepBranch(hinge=2.12, direction="up", U_f=24.0, U=[10.0], metrics=[None])
 
 
 @pytest.mark.slow
@@ -125,9 +221,10 @@ def test_regime_boundaries_near_the_paper(rom4, U_f):
     why this implementation's boundaries differ.
     """
     ratios = np.round(np.arange(0.1, 1.1001, 0.02), 4)
-    up = sweep(rom4, 2.12, ratios, U_f=U_f)
-    down = sweep(rom4, 2.12, ratios, direction="down", U_f=U_f)
-    bu, bd = regime_boundaries(up), regime_boundaries(down)
+    gap = FreeplayHinge.from_deg(2.12)
+    up = sweep(rom4, gap, ratios * U_f, U_f=U_f)
+    down = sweep(rom4, gap, ratios * U_f, direction="down", U_f=U_f)
+    bu, bd = ({k: v / U_f for k, v in regime_boundaries(b).items()} for b in (up, down))  # [m/s] -> [U/U_f]
     assert bu["lco_onset"] == pytest.approx(0.18, abs=0.1)
     assert bd["lco_onset"] == pytest.approx(0.18, abs=0.05)
     assert bu["jump"] == pytest.approx(0.54, abs=0.1)

@@ -171,7 +171,9 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
         plot["describing"] = dfj
     if sweep_step > 0:
         grid = np.round(np.arange(lo, hi + 1e-9, sweep_step), 10)
-        sweeps = [sweep(model, gap_deg, grid, direction=d, U_f=U_f) for d in ("up", "down")]
+        # the symmetric gap of --gap-deg (as before, also with --preload), airspeeds in m/s
+        sweeps = [sweep(model, FreeplayHinge.from_deg(gap_deg), grid * U_f, direction=d, U_f=U_f)
+                  for d in ("up", "down")]
         plot["sweeps"] = [_sweep_points(s, U_f, delta) for s in sweeps]
         out["sweeps"] = plot["sweeps"]
     return out, plot

@@ -108,18 +108,33 @@ def _figures(summaries, fig9_path: str, fig10_path: str | None = None) -> list[s
                         fig10_path)]
 
 
+def _boundaries_ratio(branch) -> dict:
+    """:func:`regime_boundaries` of a sweep in ``U / U_f`` (the JSON's unit).
+
+    The library gives each boundary in m/s, the midpoint of the two
+    bracketing speeds; here it is the midpoint of their ratios (the number
+    the JSON always held, not the m/s midpoint divided by ``U_f``, which
+    can differ in the last digit).
+    """
+    order = np.argsort(branch.U, kind="stable")
+    U, r = branch.U[order], branch.U_ratio[order]
+    ratio_at = {float(0.5 * (U[i - 1] + U[i])): float(0.5 * (r[i - 1] + r[i])) for i in range(1, len(U))}
+    return {k: None if v is None else ratio_at.get(v, v / branch.U_f) for k, v in regime_boundaries(branch).items()}
+
+
 def _bifurcation(args):
     """Path-following sweeps up and down in U for each gap (Figs. 9, 10)."""
     model = _flapped_model(args)
     check_run_length(args.t_transient + args.t_record, DT_OUT, len(model.state_names),
                      t_flag="--t-transient + --t-record", dt_flag="output interval")
     U_f, U_f_model = reference_speed(args, model)
-    branches = bifurcation(model, args.gap_deg, args.ratios, directions=args.directions, progress=True,
-                           U_f=U_f, t_transient=args.t_transient, t_record=args.t_record)
+    hinges = [FreeplayHinge.from_deg(g) for g in args.gap_deg]  # degrees and U/U_f stop here: SI below
+    branches = bifurcation(model, hinges, [r * U_f for r in args.ratios], directions=args.directions,
+                           progress=True, U_f=U_f, t_transient=args.t_transient, t_record=args.t_record)
     summaries = [br.as_dict(model.section.b) for br in branches]
     return {"U_f_m_s": U_f, "U_f_model": U_f_model, "model": describe_model(model), "gaps_deg": args.gap_deg,
             "ratios": sorted(args.ratios), "branches": summaries,
-            "boundaries": [{"gap_deg": br.gap_deg, "direction": br.direction, **regime_boundaries(br)}
+            "boundaries": [{"gap_deg": br.gap_deg, "direction": br.direction, **_boundaries_ratio(br)}
                            for br in branches],
             "figures": _figures(summaries, args.output) if args.output else []}
 
@@ -188,12 +203,12 @@ def paper_figures(out_dir: str, quick: bool = False, bar=None, section=None):
         done()
     step("Figs. 9, 10 (sweeps)")
     ratios = np.round(np.arange(0.1, 1.06, 0.05 if quick else 0.02), 10)
-    branches = bifurcation(rom4, PAPER_GAPS_DEG, ratios, U_f=U_f, t_transient=10.0 if quick else 20.0,
-                           t_record=10.0 if quick else 20.0)
+    branches = bifurcation(rom4, [FreeplayHinge.from_deg(g) for g in PAPER_GAPS_DEG], ratios * U_f, U_f=U_f,
+                           t_transient=10.0 if quick else 20.0, t_record=10.0 if quick else 20.0)
     summaries = [br.as_dict(rom4.section.b) for br in branches]
     figures["fig9"], figures["fig10"] = _figures(summaries, os.path.join(out_dir, "fig9_amplitudes.png"),
                                                  os.path.join(out_dir, "fig10_frequency.png"))
-    summary["fig9_boundaries"] = [{"gap_deg": br.gap_deg, "direction": br.direction, **regime_boundaries(br)}
+    summary["fig9_boundaries"] = [{"gap_deg": br.gap_deg, "direction": br.direction, **_boundaries_ratio(br)}
                                   for br in branches]
     summary["fig9_branches"] = summaries
     done()

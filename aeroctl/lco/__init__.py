@@ -2,7 +2,8 @@
 
 - :mod:`~aeroctl.lco.metrics`: what a simulated response settles on (regime,
   whole-cycle RMS, Floquet multipliers, transient detection).
-- :mod:`~aeroctl.lco.sweep`: path-following airspeed sweeps by simulation.
+- :mod:`~aeroctl.lco.sweep`: path-following airspeed sweeps by simulation (a
+  :class:`~aeroctl.freeplay.FreeplayHinge` and airspeeds in m/s).
 - :mod:`~aeroctl.lco.shooting`: periodic orbits by Newton shooting on the
   exact flow, with their Floquet multipliers.
 - :mod:`~aeroctl.lco.continuation`: branches of periodic orbits in airspeed
