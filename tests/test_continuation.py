@@ -128,8 +128,8 @@ def test_fold_and_end_point_bracket_the_sweep_hysteresis(rom4, U_f, low):
     from the gap edge starts it where the unstable part ends (the free flap's own flutter)."""
     step = 0.01
     ratios = np.round(np.arange(0.12, 0.30001, step), 4)
-    up = sweep(rom4, 2.12, ratios, U_f=U_f, t_transient=30.0, t_record=20.0)
-    down = sweep(rom4, 2.12, ratios, direction="down", U_f=U_f, t_transient=30.0, t_record=20.0)
+    up = sweep(rom4, GAP, ratios * U_f, U_f=U_f, t_transient=30.0, t_record=20.0)
+    down = sweep(rom4, GAP, ratios * U_f, direction="down", U_f=U_f, t_transient=30.0, t_record=20.0)
     osc_up = [r for r, m in zip(up.U_ratio, up.metrics) if m.regime != "decay"]
     osc_down = [r for r, m in zip(down.U_ratio, down.metrics) if m.regime != "decay"]
     lowest_stable = min(o.U for o in low.orbits if o.stable) / U_f
