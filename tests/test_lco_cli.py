@@ -39,6 +39,8 @@ def test_continuation_json_contract(capsys, tmp_path):
     ["--gap-deg", "0"],
     ["--seeds", "1.5"],
     ["--ratios", "0.05:0.1", "--seeds", "0.07"],  # the run decays: the section is never crossed
+    ["--switch", "-1"],
+    ["--switch", "one"],
 ])
 def test_continuation_bad_input_exits_2(capsys, argv):
     code, out, err = run(capsys, "continuation", *argv, "--max-points", "5")
@@ -53,3 +55,16 @@ def test_preloaded_hinge_has_its_own_branch(capsys):
     assert "own branch" in d["gap_scaling"] and d["preload_N_m_per_m"] == 0.02
     code, _, err = run(capsys, "continuation", "--preload", "0.02", "--describing-function")
     assert code == 2 and "symmetric" in err
+
+
+def test_switching_adds_the_branch_born_at_a_symmetry_breaking_point(capsys):
+    """From the symmetric branch alone (seed 0.3 U_f, up to 0.42 U_f), --switch 1 adds the asymmetric branch born
+    at its symmetry-breaking point near 0.385 U_f; without the flag there is none."""
+    code, out, _ = run(capsys, "continuation", "--ratios", "0.25:0.42", "--seeds", "0.3", "--switch", "1", "--json")
+    assert code == 0
+    d = json.loads(out)
+    (w,) = [w for w in d["switched"] if w["type"] == "symmetry-breaking"]
+    assert w["status"] == "ok" and w["from_branch"] == 0 and w["branch"] == 1 and 0.38 < w["U_ratio"] < 0.39
+    assert len(d["branches"]) == 2
+    code, out, _ = run(capsys, "continuation", "--ratios", "0.25:0.42", "--seeds", "0.3", "--json")
+    assert json.loads(out)["switched"] == [] and len(json.loads(out)["branches"]) == 1

@@ -62,6 +62,17 @@ def _nonnegative(text: str) -> float:
     return value
 
 
+def _levels(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
 def _branch_json(branch, U_f, delta, b):
     return {"U_ratio": branch.U / U_f, "U_m_s": branch.U, "frequency_hz": branch.frequency_hz,
             "rms_beta_over_delta": branch.rms("beta") / delta, "rms_alpha_over_delta": branch.rms("alpha") / delta,
@@ -86,7 +97,7 @@ def _sweep_points(branch, U_f, delta):
 
 def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, ratios=(0.1, 1.05),
                         seeds=DEFAULT_SEEDS, preload: float = 0.0, describing: bool = False,
-                        sweep_step: float = 0.0, workers: int = 1, max_points: int = 400):
+                        sweep_step: float = 0.0, workers: int = 1, max_points: int = 400, switch: int = 0):
     """Branches, bifurcations and hysteresis as a JSON-able dict, and the figure's inputs.
 
     Parameters
@@ -111,6 +122,8 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
         Processes for the seeds (1: in this process).
     max_points : int
         Most points per branch direction.
+    switch : int
+        Levels of branch switching at symmetry-breaking and period-doubling points (0: none).
 
     Returns
     -------
@@ -134,7 +147,7 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
     executor = concurrent.futures.ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
         found = trace_branches(model, unit, [s * U_f for s in seeds], lo * U_f, hi * U_f, executor=executor,
-                               max_points=max_points)
+                               max_points=max_points, switch=switch)
     finally:
         if executor is not None:
             executor.shutdown()
@@ -152,6 +165,8 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
            "free_flap_flutter_U_ratio": U_free / U_f,
            "coexisting_cycles_U_ratio": [[a / U_f, c / U_f] for a, c in coexistence_intervals(branches)],
            "seeds": [{"U_ratio": s["U"] / U_f, "status": s["status"], "branch": s["branch"]} for s in found.seeds],
+           "switched": [{"from_branch": w["from"], "type": w["type"], "U_ratio": w["U"] / U_f, "status": w["status"],
+                         "branch": w["branch"]} for w in found.switched],
            "U_f_m_s": U_f, "model": describe_model(model), "gap_deg": gap_deg, "preload_N_m_per_m": preload,
            "gap_scaling": "computed once for a unit gap and scaled (exact for a symmetric gap without preload)"
            if preload == 0 else "preloaded hinge: its own branch (no gap scaling)",
@@ -184,7 +199,8 @@ def _continuation(args):
     model = model_from_args(args)
     U_f, U_f_model = reference_speed(args, model)
     out, plot = continuation_result(model, U_f, args.gap_deg, args.ratios, args.seeds, args.preload,
-                                    args.describing_function, args.sweep_step, args.workers, args.max_points)
+                                    args.describing_function, args.sweep_step, args.workers, args.max_points,
+                                    args.switch)
     out["U_f_model"] = U_f_model
     out["figure"] = None
     if args.output:
@@ -246,5 +262,7 @@ def register(sub):
                    help="also run the up/down time-simulation sweep at this step [U/U_f] (0: none)")
     p.add_argument("--workers", type=positive_int, default=1, help="processes for the seeds")
     p.add_argument("--max-points", type=positive_int, default=400, help="most points per branch direction")
+    p.add_argument("--switch", type=_levels, default=0, metavar="N",
+                   help="levels of branch switching at symmetry-breaking and period-doubling points (0: none)")
     add_output_args(p)
     p.set_defaults(func=_continuation)

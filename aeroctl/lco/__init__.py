@@ -8,7 +8,9 @@
   exact flow, with their Floquet multipliers.
 - :mod:`~aeroctl.lco.continuation`: branches of periodic orbits in airspeed
   (pseudo-arclength), stability along them; :mod:`~aeroctl.lco.bifurcations`
-  locates their bifurcations; :mod:`~aeroctl.lco.branches` runs several seeds.
+  locates their bifurcations; :mod:`~aeroctl.lco.switching` switches to the
+  branches born at symmetry-breaking and period-doubling points;
+  :mod:`~aeroctl.lco.branches` runs several seeds.
 - :mod:`~aeroctl.lco.describing`: the one-harmonic describing-function
   predictor of the same branches.
 """
@@ -28,9 +30,10 @@ from aeroctl.lco.metrics import (
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, orbit_from_run, shoot
 from aeroctl.lco.signals import cycle_rms, poincare_crossings
 from aeroctl.lco.sweep import SweepBranch, bifurcation, regime_boundaries, sweep
+from aeroctl.lco.switching import switch_branch
 
 __all__ = ["LcoMetrics", "SweepBranch", "REGIMES", "DOF", "poincare_crossings", "cycle_rms", "steady_window",
            "analyze", "floquet_multipliers", "sweep", "bifurcation", "regime_boundaries",
            "PeriodicOrbit", "ShootingError", "shoot", "orbit_from_run", "BifurcationPoint", "OrbitBranch",
-           "continue_orbit", "BranchSet", "trace_branches", "hysteresis_interval", "equivalent_stiffness",
-           "describing_solutions", "compare_with_branch"]
+           "continue_orbit", "switch_branch", "BranchSet", "trace_branches", "hysteresis_interval",
+           "equivalent_stiffness", "describing_solutions", "compare_with_branch"]

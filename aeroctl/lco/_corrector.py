@@ -299,6 +299,28 @@ class Problem:
             raise SequenceError("corrector did not converge across a change of switching sequence")
         raise ShootingError("corrector did not converge")
 
+    def half_way_difference(self, v) -> np.ndarray:
+        """The state half a period on less the start, h, alpha and the rates of h, alpha, beta (beta's rate
+        standing for beta), each over its unit [-] (full-period map only).
+
+        It vanishes, and changes sign, where a period-doubled branch meets the branch of half its period
+        (its orbits then repeat themselves twice per period).
+
+        Parameters
+        ----------
+        v : ndarray
+            A corrected point (scaled unknowns) [-].
+        """
+        known = self._flows.get(id(v))
+        if known is not None and known[0] is v:
+            X = known[1][1]  # the kept segment-flow samples: column _N_SAMPLES // 2 is half the period
+            d = X[:, _N_SAMPLES // 2] - X[:, 0]
+        else:
+            x, tau, U = self.unpack(v)
+            d = (self.plant(U).transition(x, tau / 2)[0] - x)[:IBD + 1]
+        keep = np.arange(IBD + 1) != IB  # beta's unit slot holds the flight time
+        return d[keep] / self.s[:IBD + 1][keep]
+
     def orbit(self, v, x_end, Phi, it, err=0.0):
         """The :class:`PeriodicOrbit` of a corrected ``v`` (signals from the segment-flow samples when taken)."""
         x, tau, U = self.unpack(v)

@@ -13,14 +13,15 @@ A symmetric gap without preload needs only one computation for every gap
 from __future__ import annotations
 
 import concurrent.futures
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from aeroctl._validate import check_positive
+from aeroctl._validate import check_int, check_positive
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco.continuation import OrbitBranch, continue_orbit
-from aeroctl.lco.shooting import PeriodicOrbit, orbit_from_run
+from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, orbit_from_run
+from aeroctl.lco.switching import SWITCHABLE, switch_branch
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["BranchSet", "trace_branches", "seed_orbit", "hysteresis_interval", "coexistence_intervals",
@@ -33,12 +34,15 @@ class BranchSet:
 
     Attributes
     ----------
-    branches : list of OrbitBranch  Distinct branches, in seed order.
+    branches : list of OrbitBranch  Distinct branches: the seeds' in seed order, then those switched to.
     seeds : list of dict  Per seed airspeed [m/s]: ``{"U": ..., "status": ..., "branch": index or None}``.
+    switched : list of dict  Per symmetry-breaking or period-doubling point switched at:
+        ``{"from": branch index, "type": ..., "U": [m/s], "status": ..., "branch": index or None}``.
     """
 
     branches: list
     seeds: list
+    switched: list = field(default_factory=list)
 
 
 def seed_orbit(model: AeroelasticModel, hinge: FreeplayHinge, U: float, t_settle: float = 40.0,
@@ -85,15 +89,18 @@ def _job(model, hinge, U, U_min, U_max, t_settle, options):
 
 
 def _on(branch: OrbitBranch, orbit: PeriodicOrbit, rtol: float = 1e-4) -> bool:
-    """Whether ``orbit`` lies on ``branch`` (between two of its points, matching period and amplitude)."""
+    """Whether ``orbit`` lies on ``branch`` (between two of its points, matching period, amplitude and the
+    size of its mean: a cycle just off a symmetry-breaking point is not on the symmetric branch)."""
     U, T, A = branch.U, np.array([o.period_s for o in branch.orbits]), branch.rms("beta")
+    M = np.abs([o.mean["beta"] for o in branch.orbits])
     for i in range(len(U) - 1):
         lo, hi = sorted((U[i], U[i + 1]))
         if not lo <= orbit.U <= hi:
             continue
         w = 0.0 if hi == lo else (orbit.U - U[i]) / (U[i + 1] - U[i])
-        T_i, A_i = T[i] + w * (T[i + 1] - T[i]), A[i] + w * (A[i + 1] - A[i])
-        if abs(T_i - orbit.period_s) < 1e-2 * orbit.period_s and abs(A_i - orbit.rms["beta"]) < 1e-2 * A_i:
+        T_i, A_i, M_i = (X[i] + w * (X[i + 1] - X[i]) for X in (T, A, M))
+        if abs(T_i - orbit.period_s) < 1e-2 * orbit.period_s and abs(A_i - orbit.rms["beta"]) < 1e-2 * A_i and \
+                abs(M_i - abs(orbit.mean["beta"])) < 1e-2 * A_i:
             return True
     return any(abs(o.U - orbit.U) <= rtol * o.U and abs(o.period_s - orbit.period_s) <= rtol * o.period_s
                for o in branch.orbits)
@@ -102,7 +109,7 @@ def _on(branch: OrbitBranch, orbit: PeriodicOrbit, rtol: float = 1e-4) -> bool:
 def trace_branches(model: AeroelasticModel, hinge: FreeplayHinge, seeds_U, U_min: float, U_max: float,
                    executor: concurrent.futures.Executor | None = None, t_settle: float = 40.0, *,
                    ds: float = 0.02, ds_max: float = 0.1, max_points: int = 400, amplitude_max: float = 5.0,
-                   tol: float = 1e-10, locate: bool = True) -> BranchSet:
+                   tol: float = 1e-10, locate: bool = True, switch: int = 0) -> BranchSet:
     """Branches through the cycles that runs from the gap edge settle on at the seed airspeeds.
 
     Parameters
@@ -121,11 +128,15 @@ def trace_branches(model: AeroelasticModel, hinge: FreeplayHinge, seeds_U, U_min
         Simulated time of each seed run [s].
     ds, ds_max, max_points, amplitude_max, tol, locate
         As in :func:`aeroctl.lco.continuation.continue_orbit`.
+    switch : int
+        Levels of branch switching (:func:`aeroctl.lco.switching.switch_branch`): 0 none; 1 at the
+        symmetry-breaking and period-doubling points of the seeds' branches; 2 also at those of the
+        branches switched to, and so on. Run in this process, after the seeds.
 
     Returns
     -------
     BranchSet
-        A seed whose cycle lies on an earlier seed's branch adds no branch.
+        A seed, or a switched orbit, that lies on an earlier branch adds no branch.
     """
     continuation_options = dict(ds=ds, ds_max=ds_max, max_points=max_points, amplitude_max=amplitude_max, tol=tol,
                                 locate=locate)
@@ -164,7 +175,36 @@ def trace_branches(model: AeroelasticModel, hinge: FreeplayHinge, seeds_U, U_min
             else:
                 status = "ok (on an earlier branch)"
         report.append({"U": U, "status": status, "branch": index})
-    return BranchSet(branches=branches, seeds=report)
+    switched = _switch(model, hinge, branches, U_min, U_max, continuation_options, check_int("switch", switch, 0))
+    return BranchSet(branches=branches, seeds=report, switched=switched)
+
+
+def _switch(model, hinge, branches, U_min, U_max, options, levels):
+    """Switch at every symmetry-breaking and period-doubling point, ``levels`` deep (``branches`` appended to)."""
+    report, todo = [], list(range(len(branches)))
+    for _ in range(levels):
+        new = []
+        for i in todo:
+            for b in [b for b in branches[i].bifurcations if b.type in SWITCHABLE]:
+                entry = {"from": i, "type": b.type, "U": b.U, "status": "ok", "branch": None}
+                try:
+                    start = switch_branch(model, hinge, b)
+                except (ShootingError, ValueError, np.linalg.LinAlgError) as exc:
+                    entry["status"] = f"not switched: {exc}"
+                else:
+                    entry["branch"] = next((j for j, br in enumerate(branches) if j != i and _on(br, start)),
+                                           None)  # (never on its own branch: asymmetric, or of twice the period)
+                    if entry["branch"] is None and U_min < start.U < U_max:
+                        branches.append(continue_orbit(model, hinge, start, U_min, U_max, **options))
+                        entry["branch"] = len(branches) - 1
+                        new.append(entry["branch"])
+                    elif entry["branch"] is not None:
+                        entry["status"] = "ok (on an earlier branch)"
+                    else:
+                        entry["status"] = "not switched: the first orbit left the airspeed range"
+                report.append(entry)
+        todo = new
+    return report
 
 
 def hysteresis_interval(branches, U_equilibrium_loss: float):

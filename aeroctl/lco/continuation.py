@@ -50,6 +50,7 @@ _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by 
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
 _END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
 _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
+_HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
     v_prev = v_prev2 = None
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     rms_ref = dict(start.rms)
+    d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
     while len(orbits) <= max_points:
         try:
@@ -239,6 +241,17 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
                 continue
             reason = "reaches the symmetric branch at a symmetry-breaking point (beyond: the mirror-image cycle)"
             break
+        if not prob.half:  # a period-doubled branch through the branch of half its period: the same cycles
+            d_new = prob.half_way_difference(v_new)  # half a period later beyond it
+            if d_old is not None and d_new @ d_old < 0 and max(np.abs(d_new).max(), np.abs(d_old).max()) < \
+                    _HALVED:
+                if ds > _END_DS:  # passed through the period-doubling point: close in on it first
+                    ds *= 0.5
+                    continue
+                reason = "reaches the branch of half its period at a period-doubling point (beyond: the same " \
+                         "cycles half a period later)"
+                break
+            d_old = d_new
         if locate:
             bif += [replace(b, index=len(orbits) + b.index)
                     for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol,

@@ -1,17 +1,14 @@
 """Periodic orbits of the freeplay plant by Newton shooting on the exact flow.
 
 A limit cycle is a zero of the periodicity residual on a Poincare section,
-here an edge of the gap crossed into the stop (``beta = delta_hi`` upward,
-or ``beta = delta_lo`` downward):
-
-.. math::  F(x_0, T) = \\varphi_T(x_0) - x_0 = 0, \\qquad \\beta(x_0) = \\delta_{hi},
-
-with the period ``T`` an unknown in place of the fixed ``beta`` component.
-Its Jacobian is exact: ``d phi_T / d x_0`` is the monodromy matrix returned by
-:meth:`FreeplayPlant.transition` (the product of the regions' matrix
-exponentials; the saltation matrices are the identity because the hinge law,
-and so the vector field, is continuous), and ``d phi_T / d T = f(phi_T)``.
-Newton therefore converges quadratically.
+an edge of the gap crossed into the stop (``beta = delta_hi`` upward, or
+``beta = delta_lo`` downward), ``F(x_0, T) = phi_T(x_0) - x_0 = 0`` with
+``beta(x_0)`` on the edge and the period ``T`` the unknown in place of
+``beta``. Its Jacobian is exact: ``d phi_T / d x_0`` is the monodromy matrix
+of :meth:`FreeplayPlant.transition` (the product of the regions' matrix
+exponentials; the saltation matrices are the identity because the hinge
+law, and so the vector field, is continuous), and ``d phi_T / d T =
+f(phi_T)``: Newton converges quadratically.
 
 For a symmetric gap without preload the vector field is odd,
 ``f(-x) = -f(x)``; a symmetric cycle satisfies ``phi_{T/2}(x_0) = -x_0`` and is
@@ -29,7 +26,7 @@ from aeroctl._validate import check_choice, check_int, check_positive
 from aeroctl.freeplay import IB, IBD, FreeplayPlant
 from aeroctl.lco.signals import poincare_crossings, sampled_signals
 
-__all__ = ["PeriodicOrbit", "ShootingError", "shoot", "residual", "orbit_signals", "orbit_from_parts",
+__all__ = ["PeriodicOrbit", "ShootingError", "shoot", "residual", "map_matrix", "orbit_signals", "orbit_from_parts",
            "orbit_from_run", "section_returns", "section_edge", "is_odd_symmetric", "SECTIONS"]
 
 SECTIONS = ("upper", "lower")
@@ -133,17 +130,26 @@ class PeriodicOrbit:
                 "iterations": self.iterations, "n_contacts": self.n_contacts}
 
 
-def _map_jacobian(f, Phi, flip):
-    """Multipliers of the Poincare (or half-period) map on the section through the end point.
+def map_matrix(f, Phi, flip: bool) -> np.ndarray:
+    """Jacobian ``DP = s (I - f e_beta^T / f_beta) Phi`` of the Poincare map on the section ``beta = const``
+    through the end point (``s = -1``: the half-period map); eigenvalues: the multipliers and a trivial 0.
 
-    ``DP = s (I - f n^T / (n^T f)) Phi`` with ``n = e_beta``, ``f`` the vector
-    field at the end point, ``s = -1`` for the half-period map (``flip``). The
-    trivial zero eigenvalue (flow direction) is removed from the returned multipliers.
+    Parameters
+    ----------
+    f : ndarray (n,)
+        Vector field at the end of the flight [SI/s] (``beta`` rate nonzero).
+    Phi : ndarray (n, n)
+        State-transition matrix of the flight [-].
+    flip : bool
+        The half-period map ``x -> -phi_{T/2}(x)``.
     """
-    n = len(f)
-    P = np.eye(n) - np.outer(f, np.eye(n)[IB]) / f[IB]
-    DP = (-1.0 if flip else 1.0) * P @ Phi
-    mu = np.linalg.eigvals(DP)
+    P = np.eye(len(f)) - np.outer(f, np.eye(len(f))[IB]) / f[IB]
+    return (-1.0 if flip else 1.0) * P @ Phi
+
+
+def _map_jacobian(f, Phi, flip):
+    """Multipliers of :func:`map_matrix`, the trivial zero eigenvalue (flow direction) removed."""
+    mu = np.linalg.eigvals(map_matrix(f, Phi, flip))
     mu = np.delete(mu, np.argmin(np.abs(mu)))
     return mu[np.argsort(-np.abs(mu))]
 
@@ -165,14 +171,12 @@ def residual(plant: FreeplayPlant, x0, tau: float, half: bool):
     Returns
     -------
     (F, J, x_end, Phi)
-        ``F`` [SI], ``J`` with column ``IB`` the derivative with respect to
-        ``tau`` (the other columns those with respect to ``x0``), the end
-        state and the transition matrix.
+        ``F`` [SI], ``J`` (column ``IB`` the derivative with respect to ``tau``, the others with respect to
+        ``x0``), the end state and the transition matrix.
     """
     x_end, Phi = plant.transition(x0, tau)
     sign = 1.0 if half else -1.0
-    F = x_end + sign * x0
-    J = Phi + sign * np.eye(plant.n)
+    F, J = x_end + sign * x0, Phi + sign * np.eye(plant.n)
     J[:, IB] = plant.rhs(x_end)
     return F, J, x_end, Phi
 
@@ -335,10 +339,8 @@ def orbit_signals(plant: FreeplayPlant, x0, period_s: float, n_samples: int = _N
 
 def orbit_from_run(plant: FreeplayPlant, response, section: str = "upper", k_max: int = 8,
                    half_period_map: bool | None = None, tol: float = 1e-12) -> PeriodicOrbit:
-    """Shoot from the end of a simulated run: the guess is its last return to the section.
-
-    The period guess is the smallest number ``k <= k_max`` of returns after
-    which the state on the section comes back closest to itself.
+    """Shoot from the end of a simulated run: the guess is its last return to the section, the period
+    the fewest returns ``k <= k_max`` after which the state on the section comes back closest to itself.
 
     Parameters
     ----------
@@ -415,6 +417,4 @@ def section_returns(plant: FreeplayPlant, response, section: str = "upper", last
 def _state_at(plant, t, X, tc):
     """Exact state at time ``tc`` from the preceding sample (one propagation)."""
     i = max(int(np.searchsorted(t, tc)) - 1, 0)
-    if tc <= t[i]:
-        return X[:, i].copy()
-    return plant.transition(X[:, i], tc - t[i])[0]
+    return X[:, i].copy() if tc <= t[i] else plant.transition(X[:, i], tc - t[i])[0]

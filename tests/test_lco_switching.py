@@ -1,0 +1,106 @@
+"""Branch switching at symmetry-breaking and period-doubling points, checked on the exact plant and against
+the cycles long simulations settle on."""
+
+import numpy as np
+import pytest
+
+from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
+from aeroctl.lco import analyze
+from aeroctl.lco.branches import trace_branches
+from aeroctl.lco.continuation import continue_orbit
+from aeroctl.lco.shooting import orbit_from_run, shoot
+from aeroctl.lco.switching import critical_direction, switch_branch
+
+GAP = FreeplayHinge.from_deg(2.12)
+
+
+def seed(model, U, t_end=30.0):
+    plant = FreeplayPlant(model, U, GAP)
+    return orbit_from_run(plant, plant.simulate(edge_initial_state(model, GAP), t_end, 5e-3))
+
+
+@pytest.fixture(scope="module")
+def symmetric(rom4, U_f):
+    """The symmetric low-frequency branch from 0.3 U_f up through its symmetry-breaking point (0.385 U_f)."""
+    return continue_orbit(rom4, GAP, seed(rom4, 0.3 * U_f), 0.29 * U_f, 0.40 * U_f, directions=(1,))
+
+
+@pytest.fixture(scope="module")
+def asymmetric(rom4, U_f):
+    """The asymmetric branch of the cycle a run settles on at 0.40 U_f, with its period-doubling points."""
+    return continue_orbit(rom4, GAP, seed(rom4, 0.40 * U_f), 0.38 * U_f, 0.47 * U_f)
+
+
+def point(branch, kind):
+    found = [b for b in branch.bifurcations if b.type == kind]
+    assert found, f"no {kind} point on the branch"
+    return found[0]
+
+
+def test_the_critical_eigenvector_is_on_the_section_with_multiplier_minus_one(rom4, symmetric):
+    sb = point(symmetric, "symmetry-breaking")
+    v, mu = critical_direction(rom4, GAP, sb.orbit)
+    assert mu == pytest.approx(-1.0, abs=1e-6)
+    assert v[2] == 0.0 and np.linalg.norm(v) == pytest.approx(1.0)
+
+
+def test_symmetry_breaking_switch_reaches_the_cycle_a_run_settles_on(rom4, U_f, symmetric):
+    """Switching at the symmetry-breaking point gives the two mirror-image asymmetric cycles; continued to
+    0.40 U_f, the branch holds the cycle a 40 s run from the gap edge settles on there (simulation: independent
+    of shooting and continuation)."""
+    sb = point(symmetric, "symmetry-breaking")
+    a, b = (switch_branch(rom4, GAP, sb, eps=e) for e in (0.02, -0.02))
+    assert not a.half_period_map and abs(a.mean["beta"]) > 1e-3 * a.rms["beta"]
+    # the two sides are the mirror-image cycles (x -> -x); the step along v is symmetric to first order in eps
+    assert a.mean["beta"] * b.mean["beta"] < 0 and abs(a.mean["beta"]) == pytest.approx(abs(b.mean["beta"]), rel=2e-2)
+    assert a.period_s == pytest.approx(sb.orbit.period_s, rel=1e-3) and a.U == pytest.approx(sb.U, rel=1e-3)
+    branch = continue_orbit(rom4, GAP, a, 0.38 * U_f, 0.41 * U_f)
+    U = 0.40 * U_f
+    near = branch.orbits[int(np.argmin(np.abs(branch.U - U)))]
+    plant = FreeplayPlant(rom4, U, GAP)
+    on_branch = shoot(plant, near.x0, near.period_s, half_period_map=False)
+    met = analyze(plant.simulate(edge_initial_state(rom4, GAP), 40.0, 5e-3), GAP.delta_hi)
+    assert met.regime == "lco"
+    assert on_branch.period_s == pytest.approx(met.period_s, rel=1e-5)
+    assert abs(on_branch.mean["beta"]) == pytest.approx(abs(met.mean["beta"]), rel=1e-3)
+
+
+def test_period_doubling_switch_gives_a_cycle_of_twice_the_period(rom4, U_f, asymmetric):
+    """On the exact plant (not the segment flow the corrector used): the new cycle closes after its period and
+    not after half of it; its period is twice the old one's at the point."""
+    pd = point(asymmetric, "period-doubling")
+    new = switch_branch(rom4, GAP, pd, eps=0.02)
+    assert new.period_s == pytest.approx(2 * pd.orbit.period_s, rel=1e-3)
+    plant = FreeplayPlant(rom4, new.U, GAP)
+    peak = np.abs(plant.simulate(new.x0, new.period_s, new.period_s / 400).x).max(axis=1)
+    once = np.abs((plant.transition(new.x0, new.period_s)[0] - new.x0) / peak).max()
+    half = np.abs((plant.transition(new.x0, new.period_s / 2)[0] - new.x0) / peak).max()
+    assert once < 1e-8 and half > 1e-3
+    branch = continue_orbit(rom4, GAP, new, 0.38 * U_f, 0.47 * U_f, max_points=150)
+    assert any("half its period" in r for r in branch.end_reasons)  # it ends where it was born, not retraced
+    assert all(o.period_s > 1.9 * pd.orbit.period_s for o in branch.orbits)
+
+
+def test_switching_refuses_other_points_and_a_zero_step(rom4, symmetric):
+    ns = point(symmetric, "neimark-sacker")
+    with pytest.raises(ValueError, match="no branch to switch to"):
+        switch_branch(rom4, GAP, ns)
+    with pytest.raises(ValueError, match="eps must be nonzero"):
+        switch_branch(rom4, GAP, point(symmetric, "symmetry-breaking"), eps=0.0)
+    with pytest.raises(TypeError, match="BifurcationPoint"):
+        switch_branch(rom4, GAP, ns.orbit)
+
+
+def test_trace_branches_switches_to_the_asymmetric_branch_a_seed_finds(rom4, U_f):
+    """Without the 0.40 U_f seed, switching at the symmetric branch's symmetry-breaking point (0.385 U_f) gives
+    the asymmetric branch that the seed's run settles on: the same bifurcations, at the same airspeeds."""
+    lo, hi = 0.1 * U_f, 1.05 * U_f
+    seeded = trace_branches(rom4, GAP, [0.4 * U_f], lo, hi, t_settle=20.0).branches[0]
+    found = trace_branches(rom4, GAP, [0.3 * U_f], lo, 0.62 * U_f, t_settle=20.0, switch=1)
+    sb = [w for w in found.switched if w["type"] == "symmetry-breaking" and abs(w["U"] - 0.3854 * U_f) < 1e-3 * U_f]
+    assert len(sb) == 1 and sb[0]["status"] == "ok"
+    switched = found.branches[sb[0]["branch"]]
+    key = sorted((b.type, b.U) for b in switched.bifurcations)
+    ref = sorted((b.type, b.U) for b in seeded.bifurcations)
+    assert [k[0] for k in key] == [r[0] for r in ref]
+    assert np.allclose([k[1] for k in key], [r[1] for r in ref], rtol=1e-6)
