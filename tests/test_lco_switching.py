@@ -104,3 +104,19 @@ def test_trace_branches_switches_to_the_asymmetric_branch_a_seed_finds(rom4, U_f
     ref = sorted((b.type, b.U) for b in seeded.bifurcations)
     assert [k[0] for k in key] == [r[0] for r in ref]
     assert np.allclose([k[1] for k in key], [r[1] for r in ref], rtol=1e-6)
+
+
+def test_a_stable_period_doubled_cycle_attracts_runs_of_the_exact_plant(rom4, U_f, asymmetric):
+    """The period-doubled branch born at 0.444 U_f has stable stretches (multipliers inside the circle; near
+    0.435, 0.447 and 0.49 U_f): a 40 s run started off its most stable cycle (1e-4 of each state) settles back
+    on it, period and RMS to 1e-6."""
+    pd = [b for b in asymmetric.bifurcations if b.type == "period-doubling" and b.U > 0.44 * U_f][0]
+    branch = continue_orbit(rom4, GAP, switch_branch(rom4, GAP, pd), 0.38 * U_f, 0.52 * U_f)
+    stable = [o for o in branch.orbits if o.stable and o.spectral_radius < 0.8]
+    assert stable, "no stable stretch with spectral radius < 0.8"
+    o = min(stable, key=lambda q: q.spectral_radius)
+    plant = FreeplayPlant(rom4, o.U, GAP)
+    met = analyze(plant.simulate(o.x0 * (1 + 1e-4), 40.0, 2e-3), GAP.delta_hi)
+    assert met.regime == "lco"
+    assert met.period_s == pytest.approx(o.period_s, rel=1e-6)
+    assert met.rms["beta"] == pytest.approx(o.rms["beta"], rel=1e-6)

@@ -44,9 +44,9 @@ _NOT_SAME = 1e-6  # the new orbit must differ from the old (mirror or once-round
 
 
 def critical_direction(model: AeroelasticModel, hinge: FreeplayHinge, orbit: PeriodicOrbit) -> tuple:
-    """``(v, mu)``: the unit eigenvector [SI, scaled to unit 2-norm] of the solved map's Jacobian
-    (half-period map where the orbit was solved on it) for its real multiplier nearest to -1, and that
-    multiplier.
+    """``(v, mu)``: the unit eigenvector [SI, scaled to unit 2-norm, its largest entry positive] of the
+    solved map's Jacobian (half-period map where the orbit was solved on it) for its real multiplier
+    nearest to -1, and that multiplier.
 
     ``DP = s (I - f e_beta^T / f_beta) Phi`` (:func:`aeroctl.lco.shooting.map_matrix`) maps the
     section to itself, so ``v`` has a zero ``beta`` entry.
@@ -67,6 +67,7 @@ def critical_direction(model: AeroelasticModel, hinge: FreeplayHinge, orbit: Per
     k = int(np.argmin(np.abs(mu + 1.0)))
     v = V[:, k].real
     v[IB] = 0.0  # zero to rounding: the map acts on the section
+    v *= np.sign(v[np.argmax(np.abs(v))])  # a fixed sign (LAPACK's is arbitrary): its largest entry positive
     return v / np.linalg.norm(v), complex(mu[k])
 
 
