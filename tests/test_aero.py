@@ -2,6 +2,7 @@
 Peters' finite-state C(k), and the deformable-airfoil loads."""
 
 import math
+import warnings
 
 import numpy as np
 import numpy.polynomial.chebyshev as cheb
@@ -210,3 +211,14 @@ def test_loads_refuse_a_hinge_outside_the_chord_or_a_non_finite_axis(a, c, match
             build()
     with pytest.raises(ValueError, match="n must be"):
         chebyshev_map(0.1, -0.5, 0.5, 0)
+
+
+def test_theodorsen_c_at_large_reduced_frequency_is_its_expansion():
+    """k beyond where the Hankel functions overflow (scipy returns NaN from about 1e15): the large-k expansion
+    1/2 + 1/(16 k^2) - i/(8 k), continuous with the exact form at the switch-over (k = 1e5)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        C = theodorsen_C(np.array([99999.0, 1e5, 1e16, 1e300]))
+    assert np.all(np.isfinite(C))
+    assert abs(C[0] - C[1]) < 1e-9
+    assert C[2] == pytest.approx(0.5 - 1.25e-17j, abs=1e-18) and C[3].real == 0.5 and abs(C[3].imag) < 1e-300

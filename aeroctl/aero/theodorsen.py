@@ -10,20 +10,25 @@ from __future__ import annotations
 import numpy as np
 import scipy.special
 
+_K_ASYMPTOTIC = 1e5  # above it, C(k) = 1/2 + 1/(16 k^2) - i/(8 k) + O(k^-3) (to rounding; the Hankel form fails)
+
 
 def theodorsen_C(k):
     """Theodorsen's lift-deficiency function ``C(k) = H1(k) / (H1(k) + i H0(k))``.
 
     ``H_nu = H_nu^(2)`` are Hankel functions of the second kind (scipy), for
     harmonic motion ``exp(i omega t)`` at reduced frequency ``k = omega b / U``
-    [-], ``k > 0``. Returns a complex array shaped like ``k``.
+    [-], ``k > 0``; above ``k = 1e5`` its large-``k`` expansion
+    ``1/2 + 1/(16 k^2) - i/(8 k)`` (exact to rounding there). Returns a complex
+    array shaped like ``k``.
     """
     k = np.asarray(k, dtype=float)
     if np.any(~np.isfinite(k)) or np.any(k <= 0):
         raise ValueError("reduced frequency k must be finite and > 0")
-    h0 = scipy.special.hankel2(0, k)
-    h1 = scipy.special.hankel2(1, k)
-    return h1 / (h1 + 1j * h0)
+    small = np.minimum(k, _K_ASYMPTOTIC)  # (the Hankel functions are not evaluated beyond it)
+    h0 = scipy.special.hankel2e(0, small)  # H^(2) times exp(i k): the common factor cancels in the ratio,
+    h1 = scipy.special.hankel2e(1, small)  # and the scaled functions do not overflow at large k
+    return np.where(k < _K_ASYMPTOTIC, h1 / (h1 + 1j * h0), 0.5 + (0.25 / k) ** 2 - 1j / (8.0 * k))
 
 
 def flap_functions(c: float, a: float) -> dict[int, float]:
