@@ -14,11 +14,15 @@ import scipy.optimize
 
 from aeroctl._validate import check_positive
 
-__all__ = ["sweep_limits", "speed_ranges"]
+__all__ = ["sweep_limits", "speed_ranges", "MAX_STEPS"]
+
+#: Most grid steps of a speed sweep (each a closed-loop eigenvalue problem).
+MAX_STEPS = 100_000
 
 
 def sweep_limits(U_min, U_max, dU) -> tuple:
-    """Checked sweep limits and step [m/s]: each finite and > 0, ``U_max > U_min``.
+    """Checked sweep limits and step [m/s]: each finite and > 0, ``U_max > U_min``, at most
+    :data:`MAX_STEPS` steps.
 
     Parameters
     ----------
@@ -33,6 +37,9 @@ def sweep_limits(U_min, U_max, dU) -> tuple:
     U_min, U_max, dU = (check_positive(n, v) for n, v in (("U_min", U_min), ("U_max", U_max), ("dU", dU)))
     if U_max <= U_min:
         raise ValueError(f"U_max={U_max} must exceed U_min={U_min}")
+    if not (U_max - U_min) / dU <= MAX_STEPS:
+        raise ValueError(f"the sweep from U_min={U_min:g} to U_max={U_max:g} m/s in steps of dU={dU:g} m/s needs "
+                         f"{(U_max - U_min) / dU:.3g} steps; at most {MAX_STEPS:.0e}: a larger dU or a smaller U_max")
     return U_min, U_max, dU
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import zipfile
 from dataclasses import dataclass, field
 
 import control
@@ -143,13 +144,19 @@ class FlapController:
         try:
             with np.load(path, allow_pickle=False) as f:
                 A, B, C, D, meta = f["A"], f["B"], f["C"], f["D"], json.loads(str(f["meta"]))
+            if not all(np.isfinite(np.asarray(X, dtype=float)).all() for X in (A, B, C, D)):
+                raise ValueError("its matrices hold NaN or infinite entries")
             dt = meta.get("dt")
             sys = control.ss(A, B, C, D, *(() if dt is None else (dt,)), inputs=meta["inputs"],
                              outputs=["hinge_moment"], name=meta["kind"])
             loop = None if meta.get("loop") is None else DigitalLoop.from_dict(meta["loop"])
             return cls(sys=sys, kind=meta["kind"], design_speed_m_s=float(meta["design_speed_m_s"]),
                        model=_model_from_dict(meta["model"]), info=meta["info"], loop=loop)
+        except (zipfile.BadZipFile, EOFError) as exc:
+            raise ValueError(f"{path}: not a controller file (not an .npz archive: {exc})") from None
         except (KeyError, OSError, ValueError, TypeError) as exc:
+            if "pickled" in str(exc):  # NumPy's reading of a file that is no .npz archive at all
+                exc = "not an .npz archive written by FlapController.save"
             raise ValueError(f"{path}: not a controller file ({exc})") from None
 
 

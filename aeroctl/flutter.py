@@ -22,6 +22,7 @@ __all__ = ["FlutterResult", "EigenSweep", "spectral_abscissa", "flutter_speed", 
 
 DOF = ("h", "alpha", "beta")
 _BRANCH_NAMES = {"h": "plunge", "alpha": "torsion", "beta": "flap"}
+_MAX_GRID = 1e6  # most bracketing steps of a flutter search
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,11 @@ def flutter_speed(model: AeroelasticModel, U_max: float | None = None, U_min: fl
     if U_max <= U_min:
         raise ValueError(f"U_max={U_max} must exceed U_min={U_min}")
     f = lambda U: spectral_abscissa(model, U)  # noqa: E731
-    grid = np.arange(U_min, U_max + dU / 2, dU)
+    steps = (U_max - U_min) / dU
+    if not steps <= _MAX_GRID:
+        raise ValueError(f"the search from U_min={U_min:g} to U_max={U_max:g} m/s in steps of dU={dU:g} m/s needs "
+                         f"{steps:.3g} steps; at most {_MAX_GRID:.0e}: a larger dU or a smaller U_max")
+    grid = U_min + dU * np.arange(int(np.ceil(steps + 0.5)))  # np.arange(U_min, U_max + dU / 2, dU)
     prev = f(grid[0])
     if prev > 0:
         raise ValueError(f"model is already unstable at U_min={U_min} m/s")

@@ -229,7 +229,12 @@ class AeroelasticModel:
         """
         U = check_positive("U", U)
         A0, A1, A2, B0, B1 = self._poly
-        return A0 + U * A1 + U * U * A2, B0 + U * B1
+        with np.errstate(over="ignore", invalid="ignore"):
+            A, B = A0 + U * A1 + U * U * A2, B0 + U * B1
+        if not (np.isfinite(A).all() and np.isfinite(B).all()):
+            raise ValueError(f"U={U:.6g} m/s is too large: the state matrices overflow (airspeeds of a typical "
+                             "section are below a few hundred m/s)")
+        return A, B
 
     def output_matrices(self, U: float, aero_outputs: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Output matrices ``C, D`` of the outputs :meth:`output_names` (``y = C x + D u``).

@@ -75,7 +75,7 @@ def read(path, fields, optional=()) -> dict:
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as err:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path}: not a valid TOML file ({err})") from None
     unknown = sorted(set(data) - set(SCHEMA))
     if unknown:

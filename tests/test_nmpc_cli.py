@@ -37,7 +37,8 @@ def test_nmpc_json_on_the_default_full_plant(capsys, tmp_path):
     (["--estimator", "ukf"], "--estimator"),
     (["--plant", "wind-tunnel"], "--plant"),
     (["--estimator", "none"], "--plant prediction"),
-    (["--delay-samples", "-1"], "delay_samples"),
+    (["--delay-samples", "-1"], "--delay-samples"),
+    (["--delay-samples", "10000"], "--delay-samples"),  # more than the horizon (9555 lines of solver NaNs before)
     (["--gap-deg", "-1"], "--gap-deg"),
     (["--dt", "10"], "--dt"),  # longer than the controlled run (it used to hang in the solver)
 ])

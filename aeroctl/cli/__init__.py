@@ -11,8 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
+import zipfile
 
 import matplotlib
+from slycot.exceptions import SlycotError
 
 from aeroctl.cli import _clearance, _continuation, _control, _freeplay, _linear, _nmpc
 from aeroctl.cli._common import HelpFormatter, format_human, to_jsonable
@@ -70,21 +73,33 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a one-line usage error (2)
         return exc.code
-    try:
-        result = args.func(args)
-    except (ValueError, TypeError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"aeroctl {args.command}: error: {msg}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"aeroctl {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings(record=True) as caught:  # a refused run prints its one line, not its warnings
+        try:
+            result = args.func(args)
+        except (ValueError, TypeError, OSError, zipfile.BadZipFile) as exc:
+            return _refuse(args.command, exc)
+        except SlycotError as exc:  # (some are also ArithmeticErrors)
+            return _refuse(args.command, exc, "the linear-algebra routine refused the problem: ")
+        except ArithmeticError as exc:  # overflow, division by zero: out-of-range input
+            return _refuse(args.command, exc, "the input is out of the range the numbers can hold: ")
+        except MemoryError as exc:
+            return _refuse(args.command, exc, "not enough memory (a grid, list or run too large): ")
+    for w in caught:  # a successful run keeps its warnings
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     result = to_jsonable(result or {})
     if getattr(args, "json", False):
         print(json.dumps(result, indent=2))
     elif result:
         print(format_human(result))
     return 0
+
+
+def _refuse(command: str, exc: BaseException, prefix: str = "") -> int:
+    """Print ``aeroctl COMMAND: error: ...`` (the first line of the exception) on stderr; return 2."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    msg = lines[0] if lines else type(exc).__name__
+    print(f"aeroctl {command}: error: {prefix}{msg}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

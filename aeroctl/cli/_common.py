@@ -35,11 +35,14 @@ __all__ = [
     "HelpFormatter", "finite_float", "positive_float", "nonnegative_float", "positive_int", "float_list",
     "positive_float_list", "float_range", "int_range", "add_wing_args", "add_model_args", "add_reference_args",
     "add_output_args", "section_from_args", "model_from_args", "describe_model", "reference_speed",
-    "check_run_length", "progress", "save_figure", "to_jsonable", "format_human", "MAX_SAMPLES",
+    "check_run_length", "progress", "save_figure", "to_jsonable", "format_human", "MAX_SAMPLES", "MAX_VALUES",
+    "output_file", "FIGURE_SUFFIXES",
 ]
 
 #: Largest number of stored output samples a command accepts (about 1 GB at 60 states).
 MAX_SAMPLES = 2_000_000
+#: Most values a range flag (``start:stop:step``, ``lo:hi``) may expand to.
+MAX_VALUES = 10_000
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -90,6 +93,25 @@ def positive_int(text: str) -> int:
     return value
 
 
+def output_file(suffixes=None):
+    """argparse type factory: a file name, not a directory, ending in one of ``suffixes`` (lower case) if
+    given, so the file written is the one named (matplotlib and NumPy would otherwise add an extension)."""
+
+    def parse(text: str) -> str:
+        if not text or os.path.isdir(text):
+            raise argparse.ArgumentTypeError(f"needs a file name, got {text!r}" + (" (a directory)" if text else ""))
+        suffix = os.path.splitext(text)[1]
+        if suffixes is not None and suffix not in suffixes:
+            raise argparse.ArgumentTypeError(f"the file name must end in {', '.join(suffixes)}, got {text!r}")
+        return text
+
+    return parse
+
+
+#: File types a figure may be written as (``-o``).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
 def float_list(text: str) -> list[float]:
     """argparse type: comma-separated finite numbers."""
     return [finite_float(t) for t in text.split(",") if t.strip()]
@@ -116,8 +138,11 @@ def float_range(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"range must be start:stop:step with 0 < start <= stop and step > 0, "
                                          f"got {text!r}")
     start, stop, step = parts
-    count = int(math.floor((stop - start) / step + 1e-9)) + 1
-    return [round(start + i * step, 10) for i in range(count)]
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if not count <= MAX_VALUES:
+        raise argparse.ArgumentTypeError(f"range {text!r} has {count:.3g} values; at most {MAX_VALUES} "
+                                         "(a larger step)")
+    return [round(start + i * step, 10) for i in range(int(count))]
 
 
 def int_range(text: str) -> list[int]:
@@ -127,6 +152,8 @@ def int_range(text: str) -> list[int]:
             lo, hi = (int(t) for t in text.split(":"))
             if hi < lo:
                 raise ValueError
+            if hi - lo + 1 > MAX_VALUES:
+                raise argparse.ArgumentTypeError(f"range {text!r} has {hi - lo + 1} values; at most {MAX_VALUES}")
             return list(range(lo, hi + 1))
         return [int(t) for t in text.split(",") if t.strip()]
     except ValueError:
@@ -232,7 +259,7 @@ def add_output_args(parser: argparse.ArgumentParser, figure: bool = True):
     """Add ``--json`` (and ``-o FILE`` for a figure)."""
     parser.add_argument("--json", action="store_true", help="print the numbers as JSON (full precision)")
     if figure:
-        parser.add_argument("-o", "--output", default=None, metavar="FILE",
+        parser.add_argument("-o", "--output", default=None, metavar="FILE", type=output_file(FIGURE_SUFFIXES),
                             help="save the figure to this file (.png, .pdf, .svg)")
 
 

@@ -17,6 +17,7 @@ import os
 import numpy as np
 
 from aeroctl.cli._common import (
+    MAX_VALUES,
     add_model_args,
     add_output_args,
     add_reference_args,
@@ -138,6 +139,9 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
     bad = [s for s in seeds if not lo < s < hi]
     if bad:
         raise ValueError(f"--seeds {bad} lie outside --ratios {lo}:{hi}")
+    if sweep_step > 0 and (hi - lo) / sweep_step > MAX_VALUES:
+        raise ValueError(f"--sweep-step {sweep_step:g} gives {(hi - lo) / sweep_step:.3g} speeds on --ratios "
+                         f"{lo}:{hi}; at most {MAX_VALUES}")
     if describing and preload != 0:
         raise ValueError("--describing-function needs a symmetric gap (no --preload)")
     delta = math.radians(gap_deg)

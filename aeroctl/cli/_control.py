@@ -17,10 +17,12 @@ from aeroctl.cli._common import (
     add_model_args,
     add_output_args,
     add_reference_args,
+    check_run_length,
     float_range,
     int_range,
     model_from_args,
     nonnegative_float,
+    output_file,
     positive_float,
     reference_speed,
 )
@@ -60,6 +62,12 @@ def degrees_metrics(metrics: dict) -> dict:
     return out
 
 
+#: Most computation delay the loop options accept [samples] (each is a state of the sampled loop).
+MAX_DELAY_SAMPLES = 100
+#: Slowest first-order flap servo the loop options accept [s].
+MAX_SERVO_TAU_S = 1.0
+
+
 def add_loop_args(parser):
     """Add the digital-loop options (sample time, delay, servo, limits) to a subcommand."""
     parser.add_argument("--Ts", type=nonnegative_float, default=1e-3, metavar="S",
@@ -82,8 +90,11 @@ def loop_from_args(args, flutter_rad_s: float | None = None) -> DigitalLoop:
     """The :class:`DigitalLoop` of the ``add_loop_args`` options (ValueError on a bad combination)."""
     if args.Ts == 0:
         return DigitalLoop.continuous(hinge_limit=args.hinge_limit)
-    if args.delay_samples < 0:
-        raise ValueError(f"--delay-samples must be >= 0, got {args.delay_samples}")
+    if not 0 <= args.delay_samples <= MAX_DELAY_SAMPLES:
+        raise ValueError(f"--delay-samples must be in [0, {MAX_DELAY_SAMPLES}], got {args.delay_samples}")
+    if args.servo_tau > MAX_SERVO_TAU_S:
+        raise ValueError(f"--servo-tau must be <= {MAX_SERVO_TAU_S:g} s (a flap servo, not a slow drift), "
+                         f"got {args.servo_tau:g}")
     if args.servo_omega is not None:
         servo = Servo.second_order(args.servo_omega, args.servo_zeta)
     else:
@@ -160,7 +171,7 @@ def _design(args):
            "hinge_limit_Nm_per_m": loop.hinge_limit, "controller_states": ctrl.sys.nstates,
            "Ts_s": loop.Ts, "delay_samples": loop.delay_samples, "servo": loop.servo.as_dict(),
            "loop": loop.as_dict()}
-    out["within_hinge_limit"] = bool(peak["peak_Nm_per_m"] <= loop.hinge_limit)
+    out["within_hinge_limit"] = bool(peak["peak_Nm_per_m"] <= loop.hinge_limit) if speeds else None
     if loop.is_continuous:
         rob = robust_first_loss(ctrl, U_max=args.U_max, dU=max(args.dU, 0.05))
     else:
@@ -191,7 +202,10 @@ def _design_warnings(out) -> list:
         lo = out["stable_range_m_s"][0]
         w.append("the closed loop is not stable from 1 m/s" + ("" if math.isnan(lo) else f" (first stable range "
                                                                f"starts at {lo:.4g} m/s)"))
-    if not out["within_hinge_limit"]:
+    if out["within_hinge_limit"] is None:
+        w.append("the hinge-moment demand is not measured: no speed of the pitch-release check lies in a stable "
+                 "range")
+    elif not out["within_hinge_limit"]:
         w.append(f"peak hinge-moment demand {out['peak_hinge_moment_Nm_per_m']:.3g} N m/m exceeds the limit "
                  f"{out['hinge_limit_Nm_per_m']:g} N m/m")
     if not out["worst_margins"]["all_stable"]:
@@ -203,6 +217,7 @@ def _design_warnings(out) -> list:
 
 def _closed_loop(args):
     ctrl = FlapController.load(args.controller)
+    check_run_length(args.t_settle, CLOSED_LOOP_DEFAULT.Ts, len(ctrl.model.state_names), "--t-settle", "sample time")
     U_f = flutter_speed(ctrl.model.with_(kind="peters", M=None)).speed_m_s
     U = args.U_ratio * U_f
     loop = (ctrl.loop if ctrl.loop is not None and not ctrl.loop.is_continuous else CLOSED_LOOP_DEFAULT)
@@ -253,7 +268,8 @@ def register(subparsers):
                    help="smallest closed-loop damping ratio of a 'stable' speed range [-]")
     p.add_argument("--margin-ratios", type=float_range, default=DESIGN_MARGIN_RATIOS, metavar="RATIOS",
                    help="speeds [U_f] of the margins table and the nu = 0 check: start:stop:step or a comma list")
-    p.add_argument("--save", default=None, metavar="FILE", help="write the controller (with its loop) to FILE.npz")
+    p.add_argument("--save", default=None, metavar="FILE", type=output_file(),
+                   help="write the controller (with its loop) to FILE.npz")
     add_loop_args(p)
     add_model_args(p)
     add_reference_args(p)

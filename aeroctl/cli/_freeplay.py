@@ -57,6 +57,9 @@ def _simulate(args):
     """One run from the flap resting at the upper edge of the gap; regime and steady-state metrics."""
     model = _flapped_model(args)
     check_run_length(args.t_end, args.dt, len(model.state_names))
+    if args.t_end < 100 * args.dt:
+        raise ValueError(f"--t-end {args.t_end:g} s must hold at least 100 output steps of --dt {args.dt:g} s "
+                         "(the regime is measured on the samples)")
     U_f, U_f_model = reference_speed(args, model)
     hinge = FreeplayHinge.from_deg(args.gap_deg)
     plant = FreeplayPlant(model, args.U_ratio * U_f, hinge)

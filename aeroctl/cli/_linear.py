@@ -11,11 +11,13 @@ import numpy as np
 from aeroctl.aero.peters import finite_state_C
 from aeroctl.aero.theodorsen import theodorsen_C
 from aeroctl.cli._common import (
+    MAX_VALUES,
     add_model_args,
     add_output_args,
     add_wing_args,
     describe_model,
     model_from_args,
+    output_file,
     positive_float,
     positive_float_list,
     positive_int,
@@ -34,7 +36,7 @@ from aeroctl.plotting import plot_convergence, plot_eigen_sweep, plot_lift_defic
 from aeroctl.validation import update_markdown_file, validation_markdown, validation_record
 
 #: Largest Peters order / ROM order the convergence study accepts.
-MAX_ORDER = 40
+MAX_ORDER = 12  # the Peters matrices are refused beyond (too ill-conditioned: designs/model.md)
 
 
 def _order(text: str) -> int:
@@ -75,8 +77,8 @@ def _rootlocus(args):
     model = model_from_args(args)
     if args.feedback:
         return _siso_root_locus(args, model)
-    if args.points < 2:
-        raise ValueError(f"--points must be >= 2, got {args.points}")
+    if not 2 <= args.points <= MAX_VALUES:
+        raise ValueError(f"--points must be in [2, {MAX_VALUES}], got {args.points}")
     if args.U_end <= args.U_start:
         raise ValueError(f"--U-end {args.U_end} must exceed --U-start {args.U_start}")
     U = np.linspace(args.U_start, args.U_end, args.points)
@@ -218,7 +220,8 @@ def register(sub):
     p.add_argument("--U", type=positive_float, required=True, metavar="M_S", help="airspeed [m/s]")
     p.add_argument("--gust", action="store_true", help="add the gust input w_g [m/s]")
     p.add_argument("--aero-outputs", action="store_true", help="also output the aerodynamic states [m/s]")
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="file .npz or .mat")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", type=output_file((".npz", ".mat")),
+                   help="file .npz or .mat")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_export)
 

@@ -44,6 +44,8 @@ def _nmpc(args):
         raise ValueError(f"--solver must be one of {', '.join(SOLVERS)}; got {args.solver!r}")
     if args.horizon < 1:
         raise ValueError(f"--horizon must be >= 1, got {args.horizon}")
+    if not 0 <= args.delay_samples <= args.horizon:
+        raise ValueError(f"--delay-samples must be in [0, --horizon = {args.horizon}], got {args.delay_samples}")
     if args.gap_deg < 0:
         raise ValueError(f"--gap-deg must be >= 0, got {args.gap_deg}")
     if args.t_on >= args.t_end:

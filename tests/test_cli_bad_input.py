@@ -1,0 +1,58 @@
+"""Out-of-range input on the command line: exit 2 and one line on stderr naming what was wrong, before any long
+computation (each of these gave a traceback, a hang, a multi-line warning or a silent NaN before)."""
+
+import json
+
+import pytest
+
+from aeroctl.cli import main
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["flutter", "--U-max", "1e9"], "dU"),  # 4e9 grid steps: a 30 GB array
+    (["simulate", "--U-ratio", "1e300"], "too large"),  # the state matrices overflow
+    (["bifurcation", "--ratios", "0.1:0.2:1e-9"], "at most"),
+    (["reduce", "--orders", "4:100000000"], "at most"),
+    (["rootlocus", "--points", "100000000"], "--points"),
+    (["convergence", "--max-order", "13"], "--max-order"),
+    (["design", "lqr", "--delay-samples", "1000"], "--delay-samples"),
+    (["design", "lqr", "--servo-tau", "10"], "--servo-tau"),
+    (["design", "lqr", "--U-max", "1e5"], "dU"),
+    (["continuation", "--sweep-step", "1e-9"], "--sweep-step"),
+    (["simulate", "--U-ratio", "0.49", "--t-end", "1", "--dt", "10"], "--t-end"),
+    (["nmpc", "--hinge-limit", "1e-300", "--t-on", "0.5", "--t-end", "1.0"], "division"),
+    (["reduce", "--U", "1e-300", "--orders", "4"], "not stable"),  # a slycot error, one line
+])
+def test_out_of_range_input_exits_2_with_one_line(capsys, argv, says):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and says in err
+
+
+def test_output_files_are_named_as_written(capsys, tmp_path):
+    """A figure name without a known extension, or a directory, is refused (matplotlib would write NAME.png
+    while the JSON reported NAME, or write DIR.png)."""
+    for target, says in ((tmp_path / "noext", "must end in"), (tmp_path, "directory")):
+        assert main(["rootlocus", "--points", "5", "-o", str(target)]) == 2
+        assert says in capsys.readouterr().err
+    assert main(["export", "--U", "20", "-o", str(tmp_path / "p.NPZ")]) == 2  # numpy would write p.NPZ.npz
+    assert ".npz" in capsys.readouterr().err
+
+
+def test_files_that_are_not_what_they_claim(capsys, tmp_path):
+    text, zip_like, binary = tmp_path / "c.npz", tmp_path / "z.npz", tmp_path / "w.toml"
+    text.write_text("hello")
+    zip_like.write_bytes(b"PK\x03\x04" + bytes(range(200)))
+    binary.write_bytes(bytes(range(128, 256)))
+    for argv, says in ((["margins", "--controller", str(text)], "not an .npz archive"),
+                       (["margins", "--controller", str(zip_like)], "not a controller file"),
+                       (["modes", "--wing", str(binary)], "not a valid TOML file")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and says in err
+
+
+def test_theodorsen_at_a_huge_reduced_frequency_is_finite(capsys):
+    assert main(["inflow", "--k", "1e300", "--json"]) == 0
+    out = capsys.readouterr().out
+    assert "null" not in out and json.loads(out)["theodorsen"][0][0] == 0.5
