@@ -56,3 +56,26 @@ def test_theodorsen_at_a_huge_reduced_frequency_is_finite(capsys):
     assert main(["inflow", "--k", "1e300", "--json"]) == 0
     out = capsys.readouterr().out
     assert "null" not in out and json.loads(out)["theodorsen"][0][0] == 0.5
+
+
+def test_flutter_says_when_the_first_instability_is_divergence(capsys):
+    """A very dense fluid: the first instability is a real eigenvalue through zero (static divergence), which
+    the JSON now says instead of reporting it as flutter at 0 rad/s."""
+    assert main(["flutter", "--rho", "1e300", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["instability"] == "divergence" and d["frequency_rad_s"] == pytest.approx(0.0, abs=1e-6)
+    assert main(["flutter", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["instability"] == "flutter"
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "--U-ratio", "0.5", "--gap-deg", "1e-300"],  # every run read as divergent
+    ["simulate", "--U-ratio", "0.5", "--gap-deg", "180"],
+    ["bifurcation", "--gap-deg", "2.12,1e300"],
+    ["continuation", "--gap-deg", "90"],
+    ["nmpc", "--gap-deg", "nan"],
+])
+def test_gap_outside_the_small_angle_range_is_refused(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--gap-deg" in err and len(err.strip().splitlines()) == 1

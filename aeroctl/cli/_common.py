@@ -36,7 +36,7 @@ __all__ = [
     "positive_float_list", "float_range", "int_range", "add_wing_args", "add_model_args", "add_reference_args",
     "add_output_args", "section_from_args", "model_from_args", "describe_model", "reference_speed",
     "check_run_length", "progress", "save_figure", "to_jsonable", "format_human", "MAX_SAMPLES", "MAX_VALUES",
-    "output_file", "FIGURE_SUFFIXES",
+    "output_file", "FIGURE_SUFFIXES", "gap_deg", "gap_deg_list", "GAP_DEG_RANGE",
 ]
 
 #: Largest number of stored output samples a command accepts (about 1 GB at 60 states).
@@ -110,6 +110,28 @@ def output_file(suffixes=None):
 
 #: File types a figure may be written as (``-o``).
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+#: Half-gaps the freeplay commands accept [deg]: the analysis thresholds scale with the gap, so a
+#: vanishing gap reads every run as divergent, and beyond 45 deg the flap is not a small-angle flap.
+GAP_DEG_RANGE = (1e-4, 45.0)
+
+
+def gap_deg(text: str) -> float:
+    """argparse type: a half-gap [deg] within :data:`GAP_DEG_RANGE`."""
+    value = finite_float(text)
+    lo, hi = GAP_DEG_RANGE
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"must be in [{lo:g}, {hi:g}] deg, got {text!r}")
+    return value
+
+
+def gap_deg_list(text: str) -> list[float]:
+    """argparse type: a non-empty comma list of half-gaps [deg] (:func:`gap_deg`)."""
+    values = [gap_deg(t) for t in text.split(",") if t.strip()]
+    if not values:
+        raise argparse.ArgumentTypeError(f"needs at least one value, got {text!r}")
+    return values
 
 
 def float_list(text: str) -> list[float]:

@@ -23,8 +23,8 @@ from aeroctl.cli._common import (
     add_reference_args,
     describe_model,
     finite_float,
+    gap_deg,
     model_from_args,
-    positive_float,
     positive_float_list,
     positive_int,
     reference_speed,
@@ -253,7 +253,7 @@ def register(sub):
                        description=_continuation.__doc__)
     add_model_args(p, default_kind="rom")
     add_reference_args(p)
-    p.add_argument("--gap-deg", type=positive_float, default=2.12, metavar="DEG", help="half-gap [deg]")
+    p.add_argument("--gap-deg", type=gap_deg, default=2.12, metavar="DEG", help="half-gap [deg]")
     p.add_argument("--preload", type=finite_float, default=0.0, metavar="N_M_PER_M",
                    help="hinge preload [N m/m]: the gap is offset so the spring carries it at beta = 0")
     p.add_argument("--ratios", type=_interval, default=(0.1, 1.05), metavar="LO:HI",

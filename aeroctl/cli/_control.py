@@ -19,6 +19,7 @@ from aeroctl.cli._common import (
     add_reference_args,
     check_run_length,
     float_range,
+    gap_deg,
     int_range,
     model_from_args,
     nonnegative_float,
@@ -231,6 +232,7 @@ def _closed_loop(args):
                 "hinge_limit_Nm_per_m": args.hinge_limit, "controller": ctrl.kind,
                 "suppressed": out["time_to_suppress_s"] is not None, "loop": loop.as_dict()})
     out["diverged"] = bool(run.diverged)
+    out["figure"] = args.output or None  # (the -o type makes the name the file written)
     out["status"] = "diverged" if run.diverged else ("suppressed" if out["suppressed"] else "not suppressed")
     out["warnings"] = ([f"the closed loop diverged: |beta| passed 1 rad at t = {run.t[-1]:.3g} s; the RMS values "
                         f"describe the run until then"] if run.diverged else [])
@@ -279,7 +281,7 @@ def register(subparsers):
     p = subparsers.add_parser("closed-loop", help="LCO suppression on the freeplay plant (sampled, saturated)")
     p.add_argument("--controller", required=True, metavar="FILE", help="controller .npz from 'aeroctl design --save'")
     p.add_argument("--U-ratio", type=positive_float, required=True, help="airspeed as a fraction of U_f")
-    p.add_argument("--gap-deg", type=positive_float, default=2.12, help="freeplay half-gap [deg]")
+    p.add_argument("--gap-deg", type=gap_deg, default=2.12, help="freeplay half-gap [deg]")
     p.add_argument("--hinge-limit", type=positive_float, default=HINGE_LIMIT_NM_PER_M,
                    help="hinge-moment limit [N m/m]")
     p.add_argument("--t-on", type=positive_float, default=2.0, help="controller switch-on [s]")

@@ -16,9 +16,10 @@ from aeroctl.cli._common import (
     check_run_length,
     describe_model,
     float_range,
+    gap_deg,
+    gap_deg_list,
     model_from_args,
     positive_float,
-    positive_float_list,
     reference_speed,
     save_figure,
 )
@@ -226,7 +227,7 @@ def register(sub):
     add_model_args(p, default_kind="rom", default_M=4)
     add_reference_args(p)
     p.add_argument("--U-ratio", type=positive_float, required=True, help="airspeed as a fraction of U_f [-]")
-    p.add_argument("--gap-deg", type=positive_float, default=PAPER_GAP_DEG, help="freeplay half-gap delta [deg]")
+    p.add_argument("--gap-deg", type=gap_deg, default=PAPER_GAP_DEG, help="freeplay half-gap delta [deg]")
     p.add_argument("--t-end", type=positive_float, default=30.0,
                    help="simulated time [s]; the steady part is analysed")
     p.add_argument("--dt", type=positive_float, default=DT_OUT, help="output interval [s]")
@@ -239,7 +240,7 @@ def register(sub):
                                    "10). With -o FILE also writes <FILE root>_frequency<ext> (Fig. 10).")
     add_model_args(p, default_kind="rom", default_M=4)
     add_reference_args(p)
-    p.add_argument("--gap-deg", type=positive_float_list, default=",".join(map(str, PAPER_GAPS_DEG)), metavar="GAPS",
+    p.add_argument("--gap-deg", type=gap_deg_list, default=",".join(map(str, PAPER_GAPS_DEG)), metavar="GAPS",
                    help="comma-separated half-gaps [deg]")
     p.add_argument("--ratios", type=float_range, default="0.1:1.0:0.02", metavar="RATIOS",
                    help="U/U_f [-] as start:stop:step or a comma list")
