@@ -139,7 +139,8 @@ def flutter_speed(model: AeroelasticModel, U_max: float | None = None, U_min: fl
     if not steps <= _MAX_GRID:
         raise ValueError(f"the search from U_min={U_min:g} to U_max={U_max:g} m/s in steps of dU={dU:g} m/s needs "
                          f"{steps:.3g} steps; at most {_MAX_GRID:.0e}: a larger dU or a smaller U_max")
-    grid = U_min + dU * np.arange(int(np.ceil(steps + 0.5)))  # np.arange(U_min, U_max + dU / 2, dU)
+    grid = U_min + dU * np.arange(int(np.ceil(steps + 0.5)))  # np.arange(U_min, U_max + dU / 2, dU),
+    grid[-1] = min(grid[-1], U_max)  # but not beyond U_max: a root found lies inside the search
     prev = f(grid[0])
     if prev > 0:
         raise ValueError(f"model is already unstable at U_min={U_min} m/s")

@@ -4,6 +4,7 @@ computation (each of these gave a traceback, a hang, a multi-line warning or a s
 import json
 
 import pytest
+from conftest import U_F_PETERS
 
 from aeroctl.cli import main
 
@@ -79,3 +80,17 @@ def test_gap_outside_the_small_angle_range_is_refused(capsys, argv):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "--gap-deg" in err and len(err.strip().splitlines()) == 1
+
+
+def test_flutter_search_stays_inside_its_limit(capsys):
+    """The flutter speed (pinned: U_F_PETERS = 24.1989 m/s) is not reported for a search limit just below it
+    (the bracketing grid used to reach U_max + dU/2), and is unchanged for a limit just above."""
+    assert main(["flutter", "--U-max", "24.19"]) == 2
+    assert "no flutter" in capsys.readouterr().err
+    assert main(["flutter", "--U-max", "24.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["speed_m_s"] == pytest.approx(U_F_PETERS, rel=2e-5)
+
+
+def test_paper_refuses_the_model_flags_it_does_not_use(capsys, tmp_path):
+    assert main(["paper", "--model", "rom", "-o", str(tmp_path / "p")]) == 2
+    assert "--model" in capsys.readouterr().err and not (tmp_path / "p").exists()

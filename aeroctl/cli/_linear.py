@@ -141,6 +141,9 @@ def _validate(args):
 
 def _paper(args):
     """Reproduce the paper's tables and figures (linear and nonlinear) into a folder, with a report."""
+    if args.model != "peters" or args.M != 4:  # (the argparse defaults)
+        raise ValueError("--model and --M do not apply to paper: it reproduces the paper's own models (full "
+                         "Peters and the eigenmode ROM M = 4); --wing, --rho, --N, --n and --flap-loads do")
     out = args.output
     os.makedirs(out, exist_ok=True)
     figures = {}
