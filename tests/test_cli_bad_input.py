@@ -94,3 +94,15 @@ def test_flutter_search_stays_inside_its_limit(capsys):
 def test_paper_refuses_the_model_flags_it_does_not_use(capsys, tmp_path):
     assert main(["paper", "--model", "rom", "-o", str(tmp_path / "p")]) == 2
     assert "--model" in capsys.readouterr().err and not (tmp_path / "p").exists()
+
+
+@pytest.mark.parametrize("argv", [["--markdown", "--json"], ["--update", "designs/model.md", "--markdown"]])
+def test_validate_takes_one_output(capsys, argv):
+    assert main(["validate", *argv]) == 2
+    err = capsys.readouterr().err
+    assert "choose different outputs" in err and len(err.strip().splitlines()) == 1
+
+
+def test_design_refuses_an_observer_speed_without_an_observer(capsys):
+    assert main(["design", "lqr", "--U-observer", "20"]) == 2
+    assert "--U-observer" in capsys.readouterr().err

@@ -127,6 +127,8 @@ def _reduce(args):
 
 def _controller(args, model, U_f, loop):
     """The designed controller and its design speed [m/s]."""
+    if args.U_observer is not None and args.method != "lqg":
+        raise ValueError(f"--U-observer sets the LQG's Kalman filter; {args.method} has none")
     weights = {"u_max": args.u_max} if args.u_max is not None else None
     if args.method == "lqg" and not loop.is_continuous:
         v = DLQG_VARIANTS["clearance"]  # freeplay-robust already: --freeplay-robust changes nothing here

@@ -129,6 +129,11 @@ def _convergence(args):
 
 
 def _validate(args):
+    chosen = [flag for flag, on in (("--markdown", args.markdown), ("--update", args.update), ("--json", args.json))
+              if on]
+    if len(chosen) > 1:
+        raise ValueError(f"{' and '.join(chosen)} choose different outputs: give one (--markdown prints the table, "
+                         "--update rewrites a file, --json prints the numbers)")
     rec = validation_record(section_from_args(args))
     if args.update:
         update_markdown_file(args.update, rec)
