@@ -106,3 +106,12 @@ def test_validate_takes_one_output(capsys, argv):
 def test_design_refuses_an_observer_speed_without_an_observer(capsys):
     assert main(["design", "lqr", "--U-observer", "20"]) == 2
     assert "--U-observer" in capsys.readouterr().err
+
+
+def test_design_with_no_stable_speed_says_the_hinge_check_was_not_made(capsys):
+    """The continuous LQR in the default 1 kHz loop is stable at no speed (designs/control.md): the hinge-moment
+    check has no speed to run at, which the JSON says (it printed 'demand nan N m/m exceeds the limit')."""
+    assert main(["design", "lqr", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["stable_range_m_s"] == [None, None] and d["within_hinge_limit"] is None
+    assert any("not measured" in w for w in d["warnings"]) and not any("nan" in w for w in d["warnings"])
