@@ -221,4 +221,6 @@ def test_theodorsen_c_at_large_reduced_frequency_is_its_expansion():
         C = theodorsen_C(np.array([99999.0, 1e5, 1e16, 1e300]))
     assert np.all(np.isfinite(C))
     assert abs(C[0] - C[1]) < 1e-9
+    k = np.array([1e3, 1e4])  # still the Hankel form in the code: the textbook expansion, to O(k^-3)
+    np.testing.assert_allclose(theodorsen_C(k), 0.5 + 1 / (16 * k**2) - 1j / (8 * k), rtol=0, atol=1e-9)
     assert C[2] == pytest.approx(0.5 - 1.25e-17j, abs=1e-18) and C[3].real == 0.5 and abs(C[3].imag) < 1e-300

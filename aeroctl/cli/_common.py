@@ -36,7 +36,7 @@ __all__ = [
     "positive_float_list", "float_range", "int_range", "add_wing_args", "add_model_args", "add_reference_args",
     "add_output_args", "section_from_args", "model_from_args", "describe_model", "reference_speed",
     "check_run_length", "progress", "save_figure", "to_jsonable", "format_human", "MAX_SAMPLES", "MAX_VALUES",
-    "output_file", "FIGURE_SUFFIXES", "gap_deg", "gap_deg_list", "GAP_DEG_RANGE",
+    "output_file", "FIGURE_SUFFIXES", "nonnegative_int", "gap_deg", "gap_deg_list", "GAP_DEG_RANGE",
 ]
 
 #: Largest number of stored output samples a command accepts (about 1 GB at 60 states).
@@ -84,12 +84,21 @@ def nonnegative_float(text: str) -> float:
 
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
+
+
+def nonnegative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _int_at_least(text, 0)
+
+
+def _int_at_least(text: str, lowest: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    if value < lowest:
+        raise argparse.ArgumentTypeError(f"must be >= {lowest}, got {text!r}")
     return value
 
 

@@ -25,6 +25,8 @@ from aeroctl.cli._common import (
     finite_float,
     gap_deg,
     model_from_args,
+    nonnegative_float,
+    nonnegative_int,
     positive_float_list,
     positive_int,
     reference_speed,
@@ -54,24 +56,6 @@ def _interval(text: str) -> tuple[float, float]:
     if not 0 < lo < hi:
         raise argparse.ArgumentTypeError(f"needs 0 < lo < hi, got {text!r}")
     return lo, hi
-
-
-def _nonnegative(text: str) -> float:
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def _levels(text: str) -> int:
-    """argparse type: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
 
 
 def _branch_json(branch, U_f, delta, b):
@@ -262,11 +246,11 @@ def register(sub):
                    help="seed airspeeds [U/U_f]: runs from the gap edge there seed the branches")
     p.add_argument("--describing-function", action="store_true",
                    help="add the describing-function (harmonic balance) prediction and its errors")
-    p.add_argument("--sweep-step", type=_nonnegative, default=0.0, metavar="RATIO",
+    p.add_argument("--sweep-step", type=nonnegative_float, default=0.0, metavar="RATIO",
                    help="also run the up/down time-simulation sweep at this step [U/U_f] (0: none)")
     p.add_argument("--workers", type=positive_int, default=1, help="processes for the seeds")
     p.add_argument("--max-points", type=positive_int, default=400, help="most points per branch direction")
-    p.add_argument("--switch", type=_levels, default=0, metavar="N",
+    p.add_argument("--switch", type=nonnegative_int, default=0, metavar="N",
                    help="levels of branch switching at symmetry-breaking and period-doubling points (0: none)")
     add_output_args(p)
     p.set_defaults(func=_continuation)

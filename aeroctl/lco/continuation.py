@@ -41,7 +41,7 @@ from aeroctl._validate import check_int, check_positive
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
 from aeroctl.lco._corrector import SYMMETRIC, Problem, means
 from aeroctl.lco.bifurcations import events_between
-from aeroctl.lco.shooting import PeriodicOrbit, ShootingError
+from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["OrbitBranch", "continue_orbit"]
@@ -175,9 +175,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     max_points = check_int("max_points", max_points, 1)
     if not set(directions) <= {-1, 1} or not directions:
         raise ValueError(f"directions must hold -1 and/or +1, got {directions!r}")
-    scale = np.maximum(np.abs(start.x0), 0.0)
-    res = FreeplayPlant(model, start.U, hinge).simulate(start.x0, start.period_s, start.period_s / 64)
-    scale = np.maximum(np.abs(res.x).max(axis=1), 1e-9 * np.abs(res.x).max())
+    scale = _orbit_scale(FreeplayPlant(model, start.U, hinge), start.x0, start.period_s)
     prob = Problem(model, hinge, start, scale)
     v0 = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
     Jv0 = prob.evaluate(v0)[1]

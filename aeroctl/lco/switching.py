@@ -33,7 +33,7 @@ from aeroctl._validate import check_finite, check_positive
 from aeroctl.freeplay import IB, FreeplayHinge, FreeplayPlant
 from aeroctl.lco._corrector import SYMMETRIC, Problem, means
 from aeroctl.lco.bifurcations import BifurcationPoint
-from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, map_matrix
+from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale, map_matrix
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["SWITCHABLE", "critical_direction", "switch_branch"]
@@ -119,8 +119,7 @@ def switch_branch(model: AeroelasticModel, hinge: FreeplayHinge, point: Bifurcat
     doubling = point.type == "period-doubling"
     view = replace(o, half_period_map=False, period_s=2 * o.period_s if doubling else o.period_s)
     plant = FreeplayPlant(model, o.U, hinge)
-    run = plant.simulate(o.x0, view.period_s, view.period_s / 128)
-    scale = np.maximum(np.abs(run.x).max(axis=1), 1e-9 * np.abs(run.x).max())
+    scale = _orbit_scale(plant, o.x0, view.period_s)
     prob = Problem(model, hinge, view, scale)
     v_base = prob.pack(o.x0, view.period_s, o.U)
     t_dir = np.zeros(prob.n + 1)
