@@ -7,9 +7,11 @@ import pytest
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze, sweep
+from aeroctl.lco._corrector import Problem
 from aeroctl.lco.branches import hysteresis_interval, trace_branches
 from aeroctl.lco.continuation import continue_orbit
-from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
+from aeroctl.lco.segments import SequenceError
+from aeroctl.lco.shooting import ShootingError, _orbit_scale, orbit_from_run, shoot
 
 GAP = FreeplayHinge.from_deg(2.12)
 
@@ -221,3 +223,18 @@ def test_torus_point_next_to_the_end_point_does_not_depend_on_the_step(rom4, U_f
         assert abs(ns[0].multiplier) == pytest.approx(1.0, abs=1e-6)
         found.append(ns[0].U)
     assert found[1] == pytest.approx(found[0], rel=1e-7)
+
+
+def test_jacobian_at_a_point_off_the_current_sequence(rom4, U_f):
+    """A point whose current switching sequence does not hold (here: one more segment, of rounding length, at
+    the end) gets the Jacobian of its own sequence, the one read on the exact plant, instead of an error."""
+    start = seed(rom4, 0.55 * U_f)
+    prob = Problem(rom4, GAP, start, _orbit_scale(FreeplayPlant(rom4, start.U, GAP), start.x0, start.period_s))
+    v = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
+    right = prob.jacobian_at(v)
+    regions, durations = prob.seq
+    prob.seq = (regions + (1 if regions[-1] != 1 else 2,), np.append(durations, 1e-16))
+    with pytest.raises(SequenceError):
+        prob.evaluate(v)
+    assert np.allclose(prob.jacobian_at(v), right, rtol=0, atol=1e-9 * np.abs(right).max())
+    assert prob.seq[0] == regions

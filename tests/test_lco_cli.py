@@ -68,3 +68,16 @@ def test_switching_adds_the_branch_born_at_a_symmetry_breaking_point(capsys):
     assert len(d["branches"]) == 2
     code, out, _ = run(capsys, "continuation", "--ratios", "0.25:0.42", "--seeds", "0.3", "--json")
     assert json.loads(out)["switched"] == [] and len(json.loads(out)["branches"]) == 1
+
+
+@pytest.mark.slow
+def test_two_levels_of_switching_on_the_default_seeds_run_to_the_end(capsys):
+    """The default command with --switch 2 ran into a fold located on a period-doubled branch whose orbit
+    starts on a gap edge (a last segment of rounding length), and the run was refused; every switch now ends
+    with a status, and the period-doubled branches born on the asymmetric branch are among them."""
+    code, out, err = run(capsys, "continuation", "--switch", "2", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["switched"] and all(w["status"] for w in d["switched"])
+    pd = [w for w in d["switched"] if w["type"] == "period-doubling" and w["status"] == "ok"]
+    assert any(0.40 < w["U_ratio"] < 0.45 for w in pd)

@@ -168,6 +168,32 @@ class Problem:
         Jv = np.column_stack([J, col]) * self.s[None, :] / self.s[:self.n, None]
         return F / self.s[:self.n], Jv, x_end, Phi
 
+    def jacobian_at(self, v) -> np.ndarray:
+        """Scaled Jacobian (n x n+1, with ``dF/dU``) at a corrected point ``v``, on its own switching sequence.
+
+        Where the current sequence does not hold at ``v`` (a segment of
+        rounding length at the section, or a point corrected on another
+        sequence) the sequence is read at ``v``; where none can be read, the
+        exact plant's residual is used.
+
+        Parameters
+        ----------
+        v : ndarray
+            A corrected point (scaled unknowns) [-].
+        """
+        try:
+            return self.evaluate(v)[1]
+        except SequenceError:
+            self.read_sequence(*self.unpack(v))
+        try:
+            return self.evaluate(v)[1]
+        except SequenceError:
+            self.fast = False
+            try:
+                return self.evaluate(v)[1]
+            finally:
+                self.fast = True
+
     def tangent(self, Jv, t_prev):
         """Unit null vector of the scaled Jacobian ``Jv``, oriented by ``t_prev``."""
         A = np.vstack([Jv, t_prev])

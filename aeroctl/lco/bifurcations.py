@@ -316,7 +316,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     if fold:  # t_U through zero: first guess where the secants' t_U, placed at mid-steps, interpolate to zero
         lo = nodes[-1][0] if v_prev is not None else 0.0
         slope = (t_b[-1] - t_a[-1]) / (0.5 * s_b - 0.5 * lo)
-        located(lambda s: prob.tangent(prob.evaluate(at(s)[0])[1], t_a)[-1], "fold", lambda o: _critical(o, 1.0),
+        located(lambda s: prob.tangent(prob.jacobian_at(at(s)[0]), t_a)[-1], "fold", lambda o: _critical(o, 1.0),
                 lo=lo, known=[], first=0.5 * lo - t_a[-1] / slope, slope=slope)
     ca, cb = _complex_counts(a), _complex_counts(b)
     flipped = set(np.flatnonzero(np.sign(ta) != np.sign(tb)))

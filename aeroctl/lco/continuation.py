@@ -178,7 +178,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     scale = _orbit_scale(FreeplayPlant(model, start.U, hinge), start.x0, start.period_s)
     prob = Problem(model, hinge, start, scale)
     v0 = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
-    Jv0 = prob.evaluate(v0)[1]
+    Jv0 = prob.jacobian_at(v0)
     halves, reasons = {}, {}
     for direction in directions:
         e = np.zeros(prob.n + 1)
