@@ -4,11 +4,12 @@ the cycles long simulations settle on."""
 import numpy as np
 import pytest
 
+from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze
 from aeroctl.lco.branches import trace_branches
 from aeroctl.lco.continuation import continue_orbit
-from aeroctl.lco.shooting import orbit_from_run, shoot
+from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
 from aeroctl.lco.switching import critical_direction, switch_branch
 
 GAP = FreeplayHinge.from_deg(2.12)
@@ -63,6 +64,19 @@ def test_symmetry_breaking_switch_reaches_the_cycle_a_run_settles_on(rom4, U_f, 
     assert met.regime == "lco"
     assert on_branch.period_s == pytest.approx(met.period_s, rel=1e-5)
     assert abs(on_branch.mean["beta"]) == pytest.approx(abs(met.mean["beta"]), rel=1e-3)
+
+
+def test_a_step_the_corrector_cannot_take_is_retried_shorter_and_on_the_other_side(rom4, U_f, symmetric):
+    """From eps = 3 (far beyond where Newton converges from the straight step) the shorter steps still give an
+    asymmetric cycle, checked on the exact plant; where no step works, the error lists every step tried."""
+    sb = point(symmetric, "symmetry-breaking")
+    o = switch_branch(rom4, GAP, sb, eps=3.0)
+    plant = FreeplayPlant(rom4, o.U, GAP)
+    peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 400).x).max(axis=1)
+    assert np.abs((plant.transition(o.x0, o.period_s)[0] - o.x0) / peak).max() < 1e-8
+    assert not o.half_period_map and abs(o.mean["beta"]) > 1e-3 * o.rms["beta"]
+    with pytest.raises(ShootingError, match=r"\+50: .*; -50: .*\+12\.5: .*-2\.5: "):
+        switch_branch(rom4, GAP, sb, eps=50.0)
 
 
 def test_period_doubling_switch_gives_a_cycle_of_twice_the_period(rom4, U_f, asymmetric):
@@ -120,3 +134,40 @@ def test_a_stable_period_doubled_cycle_attracts_runs_of_the_exact_plant(rom4, U_
     assert met.regime == "lco"
     assert met.period_s == pytest.approx(o.period_s, rel=1e-6)
     assert met.rms["beta"] == pytest.approx(o.rms["beta"], rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def switched_twice(rom4, peters10):
+    """The command line's default run with --switch 2 (unit gap, seeds as ratios of the Peters flutter speed)."""
+    U_f = flutter_speed(peters10).speed_m_s
+    seeds = [r * U_f for r in (0.3, 0.4, 0.5, 0.73, 0.95)]
+    return U_f, trace_branches(rom4, FreeplayHinge.symmetric(1.0), seeds, 0.1 * U_f, 1.05 * U_f, switch=2)
+
+
+@pytest.mark.slow
+def test_no_period_doubled_branch_runs_along_the_branch_of_half_its_period(rom4, switched_twice):
+    """Near the pitchfork a period-doubled branch meets the branch of half its period flown twice; the
+    corrector once turned onto it and reported its stable stretch as a stable period-4 cycle. Every point of a
+    switched full-period branch must not repeat itself after half its period (exact plant)."""
+    _, found = switched_twice
+    unit = FreeplayHinge.symmetric(1.0)
+    doubled = {w["branch"] for w in found.switched if w["type"] == "period-doubling" and w["status"] == "ok"}
+    assert len(doubled) >= 5
+    for k in doubled:
+        for o in found.branches[k].orbits:
+            plant = FreeplayPlant(rom4, o.U, unit)
+            peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 200).x[:6]).max(axis=1)
+            half = np.abs((plant.transition(o.x0, o.period_s / 2)[0][:6] - o.x0[:6]) / peak).max()
+            assert half > 1e-6, (k, o.U)
+
+
+@pytest.mark.slow
+def test_a_switch_onto_a_branch_already_traced_adds_none(switched_twice):
+    """The asymmetric branch born at 0.9511 U_f ends at the symmetry-breaking point near 0.9966 U_f; switching
+    there starts just beyond its last point and continues along it: reported as that branch, not a new one."""
+    U_f, found = switched_twice
+    sb = sorted((w for w in found.switched if w["type"] == "symmetry-breaking" and w["from"] == 0),
+                key=lambda w: w["U"])
+    first, last = [w for w in sb if 0.95 < w["U"] / U_f < 0.952], [w for w in sb if w["U"] / U_f > 0.996]
+    assert len(first) == 1 and len(last) == 1
+    assert last[0]["status"] == "ok (on an earlier branch)" and last[0]["branch"] == first[0]["branch"]

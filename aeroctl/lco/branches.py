@@ -195,9 +195,14 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
                     entry["branch"] = next((j for j, br in enumerate(branches) if j != i and _on(br, start)),
                                            None)  # (never on its own branch: asymmetric, or of twice the period)
                     if entry["branch"] is None and U_min < start.U < U_max:
-                        branches.append(continue_orbit(model, hinge, start, U_min, U_max, **options))
-                        entry["branch"] = len(branches) - 1
-                        new.append(entry["branch"])
+                        branch = continue_orbit(model, hinge, start, U_min, U_max, **options)
+                        entry["branch"] = _earlier(branches, branch, i)
+                        if entry["branch"] is None:
+                            branches.append(branch)
+                            entry["branch"] = len(branches) - 1
+                            new.append(entry["branch"])
+                        else:
+                            entry["status"] = "ok (on an earlier branch)"
                     elif entry["branch"] is not None:
                         entry["status"] = "ok (on an earlier branch)"
                     else:
@@ -205,6 +210,19 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
                 report.append(entry)
         todo = new
     return report
+
+
+def _earlier(branches, branch, source):
+    """Index of an earlier branch (not ``source``) that holds all the orbits at 1/6 .. 5/6 of the way along
+    ``branch`` (it adds nothing to it), or None. A switched orbit just beyond the last point of the branch it
+    lies on (one that ended closing in on the same pitchfork) is not caught by :func:`_on`, but the branch
+    continued from it is."""
+    n = len(branch.orbits)
+    if n < 7:
+        return None
+    probes = [branch.orbits[k * (n - 1) // 6] for k in range(1, 6)]
+    return next((j for j, other in enumerate(branches) if j != source and all(_on(other, o) for o in probes)),
+                None)
 
 
 def hysteresis_interval(branches, U_equilibrium_loss: float):

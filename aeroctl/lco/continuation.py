@@ -51,6 +51,7 @@ _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a 
 _END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
 _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
+_TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
 
 
 @dataclass(frozen=True)
@@ -241,8 +242,9 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             break
         if not prob.half:  # a period-doubled branch through the branch of half its period: the same cycles
             d_new = prob.half_way_difference(v_new)  # half a period later beyond it
-            if d_old is not None and d_new @ d_old < 0 and max(np.abs(d_new).max(), np.abs(d_old).max()) < \
-                    _HALVED:
+            twice = np.abs(d_new).max() < _TWICE  # or the corrector, near the crossing, turned onto that branch
+            if twice or d_old is not None and d_new @ d_old < 0 and \
+                    max(np.abs(d_new).max(), np.abs(d_old).max()) < _HALVED:
                 if ds > _END_DS:  # passed through the period-doubling point: close in on it first
                     ds *= 0.5
                     continue

@@ -40,6 +40,7 @@ __all__ = ["SWITCHABLE", "critical_direction", "switch_branch"]
 
 #: The located point types with a branch to switch to.
 SWITCHABLE = ("symmetry-breaking", "period-doubling")
+_STEPS = np.array([1.0, -1.0, 0.25, -0.25, 0.05, -0.05])  # the steps tried, as multiples of eps
 _NOT_SAME = 1e-6  # the new orbit must differ from the old (mirror or once-round) one by this, over its peaks [-]
 
 
@@ -84,10 +85,13 @@ def switch_branch(model: AeroelasticModel, hinge: FreeplayHinge, point: Bifurcat
     point : BifurcationPoint
         A located point of type ``"symmetry-breaking"`` or ``"period-doubling"``.
     eps : float
-        Step along the critical eigenvector, in the orbit's scaled states
-        (each state over its peak along the orbit) [-], nonzero; its sign
-        picks the side (the mirror-image cycle, or the period-doubled one
-        half a revolution later).
+        First step along the critical eigenvector, in the orbit's scaled
+        states (each state over its peak along the orbit) [-], nonzero; its
+        sign picks the side tried first (the mirror-image cycle, or the
+        period-doubled one half a revolution later: the same motion). Where
+        the corrector fails from it, or returns the old orbit (near a fold
+        or a grazing of the old branch), the other side is tried, then
+        both sides at ``eps / 4`` and ``eps / 20``.
     tol : float
         Corrector tolerance on the scaled step and residual [-].
 
@@ -102,7 +106,7 @@ def switch_branch(model: AeroelasticModel, hinge: FreeplayHinge, point: Bifurcat
     ValueError
         Another type of point, or a critical multiplier not near -1.
     ShootingError
-        The corrector did not converge, or returned the old orbit.
+        From every step tried, the corrector did not converge or returned the old orbit.
     """
     if not isinstance(point, BifurcationPoint):
         raise TypeError(f"point must be a BifurcationPoint, got {type(point).__name__}")
@@ -126,10 +130,16 @@ def switch_branch(model: AeroelasticModel, hinge: FreeplayHinge, point: Bifurcat
     t_dir[:prob.n] = v / scale
     t_dir[IB] = 0.0
     t_dir /= np.linalg.norm(t_dir)
-    new, x_end, Phi, it = prob.correct(v_base + eps * t_dir, t_dir, v_base, eps, tol, 12)
-    orbit = prob.orbit(new, x_end, Phi, it)
-    _check_new(plant if orbit.U == o.U else FreeplayPlant(model, orbit.U, hinge), orbit, scale, doubling)
-    return orbit
+    failures = []
+    for step in _STEPS * eps:
+        try:
+            new, x_end, Phi, it = prob.correct(v_base + step * t_dir, t_dir, v_base, step, tol, 12)
+            orbit = prob.orbit(new, x_end, Phi, it)
+            _check_new(plant if orbit.U == o.U else FreeplayPlant(model, orbit.U, hinge), orbit, scale, doubling)
+            return orbit
+        except (ShootingError, np.linalg.LinAlgError) as exc:
+            failures.append(f"{step:+.3g}: {exc}")
+    raise ShootingError("no new orbit from the steps along the critical eigenvector (" + "; ".join(failures) + ")")
 
 
 def _check_new(plant, orbit, scale, doubling):
