@@ -1,10 +1,15 @@
 """The ``aeroctl continuation`` command: JSON contract, figure, bad input -> exit 2."""
 
 import json
+import math
 
 import pytest
 
 from aeroctl.cli import main
+from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
+from aeroctl.lco import analyze
+from aeroctl.lco.branches import seed_orbit
+from aeroctl.lco.shooting import ShootingError
 
 
 def run(capsys, *argv):
@@ -81,3 +86,31 @@ def test_two_levels_of_switching_on_the_default_seeds_run_to_the_end(capsys):
     assert d["switched"] and all(w["status"] for w in d["switched"])
     pd = [w for w in d["switched"] if w["type"] == "period-doubling" and w["status"] == "ok"]
     assert any(0.40 < w["U_ratio"] < 0.45 for w in pd)
+
+
+def test_full_peters_model_continues_in_its_modal_coordinates(capsys, peters10, U_f_peters):
+    """--model peters computes its orbits on the same model in aerodynamic eigen-coordinates (its lambda_n
+    realization stalls Newton at rounding); the cycle at the seed equals the one a 40 s run of the lambda_n
+    realization itself settles on (exact simulation of the model asked for: independent of the change of
+    coordinates)."""
+    code, out, err = run(capsys, "continuation", "--model", "peters", "--ratios", "0.25:0.35", "--seeds", "0.3",
+                         "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["model"].startswith("peters") and d["orbit_model"].startswith("rom M=10")
+    br = d["branches"][0]
+    k = min(range(len(br["U_ratio"])), key=lambda i: abs(br["U_ratio"][i] - 0.3))
+    U = br["U_m_s"][k]
+    assert U == pytest.approx(0.3 * d["U_f_m_s"], rel=1e-12)
+    delta = math.radians(d["gap_deg"])
+    hinge = FreeplayHinge.symmetric(delta)
+    run_ = FreeplayPlant(peters10, U, hinge).simulate(edge_initial_state(peters10, hinge), 40.0, 5e-3)
+    met = analyze(run_, hinge.delta_hi)
+    assert met.regime == "lco"
+    assert br["frequency_hz"][k] == pytest.approx(met.frequency_hz, rel=1e-6)
+    assert br["rms_beta_over_delta"][k] == pytest.approx(met.rms["beta"] / delta, rel=1e-4)
+
+
+def test_seeding_the_full_peters_model_says_which_model_to_use(peters10, U_f_peters):
+    with pytest.raises(ShootingError, match=r"kind='rom', M=10"):
+        seed_orbit(peters10, FreeplayHinge.symmetric(1.0), 0.3 * U_f_peters, t_settle=20.0)

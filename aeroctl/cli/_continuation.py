@@ -80,6 +80,23 @@ def _sweep_points(branch, U_f, delta):
             "frequency_hz": np.array([m.frequency_hz if k else math.nan for m, k in zip(branch.metrics, ok)])}
 
 
+def well_conditioned(model: AeroelasticModel) -> AeroelasticModel:
+    """The model the orbits are computed on: the full Peters model in its aerodynamic eigen-coordinates.
+
+    The eigenmode ROM with all ``M = N`` modes is the same model (the same
+    poles, to rounding) in coordinates whose flow is well conditioned; the
+    ``lambda_n`` realization of ``N = 10`` carries rounding near 1e-8 of the
+    peaks through a flight, above the shooting tolerance (designs/lco.md,
+    *Models*). Any other model is returned as it is.
+
+    Parameters
+    ----------
+    model : AeroelasticModel
+        The aeroelastic model asked for.
+    """
+    return model.with_(kind="rom", M=model.N) if model.kind == "peters" else model
+
+
 def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, ratios=(0.1, 1.05),
                         seeds=DEFAULT_SEEDS, preload: float = 0.0, describing: bool = False,
                         sweep_step: float = 0.0, workers: int = 1, max_points: int = 400, switch: int = 0):
@@ -133,8 +150,9 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
     hinge = FreeplayHinge.symmetric(delta) if preload == 0 else FreeplayHinge.preloaded(delta, preload, K)
     unit = hinge if preload != 0 else FreeplayHinge.symmetric(1.0)  # one branch serves every symmetric gap
     executor = concurrent.futures.ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    orbit_model = well_conditioned(model)
     try:
-        found = trace_branches(model, unit, [s * U_f for s in seeds], lo * U_f, hi * U_f, executor=executor,
+        found = trace_branches(orbit_model, unit, [s * U_f for s in seeds], lo * U_f, hi * U_f, executor=executor,
                                max_points=max_points, switch=switch)
     finally:
         if executor is not None:
@@ -155,7 +173,8 @@ def continuation_result(model: AeroelasticModel, U_f: float, gap_deg: float, rat
            "seeds": [{"U_ratio": s["U"] / U_f, "status": s["status"], "branch": s["branch"]} for s in found.seeds],
            "switched": [{"from_branch": w["from"], "type": w["type"], "U_ratio": w["U"] / U_f, "status": w["status"],
                          "branch": w["branch"]} for w in found.switched],
-           "U_f_m_s": U_f, "model": describe_model(model), "gap_deg": gap_deg, "preload_N_m_per_m": preload,
+           "U_f_m_s": U_f, "model": describe_model(model), "orbit_model": describe_model(orbit_model),
+           "gap_deg": gap_deg, "preload_N_m_per_m": preload,
            "gap_scaling": "computed once for a unit gap and scaled (exact for a symmetric gap without preload)"
            if preload == 0 else "preloaded hinge: its own branch (no gap scaling)",
            "newton_iterations_per_point": float(np.mean(np.concatenate(

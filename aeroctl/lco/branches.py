@@ -68,7 +68,9 @@ def seed_orbit(model: AeroelasticModel, hinge: FreeplayHinge, U: float, t_settle
     ------
     ValueError
         The run decays, diverges, or does not settle near a cycle (the
-        section is not crossed, or Newton does not converge).
+        section is not crossed, or Newton does not converge: on the full
+        Peters model, whose rounding stalls Newton, the message says which
+        model to use instead).
     """
     t_settle = check_positive("t_settle", t_settle)
     plant = FreeplayPlant(model, U, hinge)
@@ -76,7 +78,14 @@ def seed_orbit(model: AeroelasticModel, hinge: FreeplayHinge, U: float, t_settle
                          beta_bound=100 * max(hinge.half_width, 1e-12))
     if run.diverged:
         raise ValueError(f"the run at U={U:.6g} m/s diverges: no cycle to seed from")
-    return orbit_from_run(plant, run, "upper" if edge == "upper" else "lower")
+    try:
+        return orbit_from_run(plant, run, "upper" if edge == "upper" else "lower")
+    except ShootingError as exc:
+        if model.kind != "peters":
+            raise
+        raise ShootingError(f"{exc} (on the full Peters model shooting stalls at the rounding of its lambda_n "
+                            f"realization, near 1e-8 at N = 10: AeroelasticModel(kind='rom', M={model.N}) is the "
+                            "same model in modal coordinates, and well conditioned)") from exc
 
 
 def _job(model, hinge, U, U_min, U_max, t_settle, options):
