@@ -52,6 +52,11 @@ def test_continuation_bad_input_exits_2(capsys, argv):
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
 
 
+def test_a_wing_without_a_flap_hinge_is_refused_for_what_it_is(capsys):
+    code, out, err = run(capsys, "continuation", "--wing", "classical_2dof")
+    assert code == 2 and out == "" and "flap is locked" in err and "no seed settled" not in err
+
+
 def test_preloaded_hinge_has_its_own_branch(capsys):
     code, out, _ = run(capsys, "continuation", "--preload", "0.02", "--ratios", "0.6:0.8", "--seeds", "0.7",
                        "--max-points", "6", "--json")

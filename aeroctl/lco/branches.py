@@ -149,6 +149,8 @@ def trace_branches(model: AeroelasticModel, hinge: FreeplayHinge, seeds_U, U_min
     """
     continuation_options = dict(ds=ds, ds_max=ds_max, max_points=max_points, amplitude_max=amplitude_max, tol=tol,
                                 locate=locate)
+    if model.section.flap_locked:  # refused once here, not as every seed's "no cycle"
+        raise ValueError("the section's flap is locked (2-DOF): there is no flap hinge for freeplay")
     seeds = [check_positive("seeds_U", U) for U in seeds_U]
     if not seeds:
         raise ValueError("seeds_U must hold at least one airspeed")
