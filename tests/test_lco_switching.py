@@ -171,3 +171,20 @@ def test_a_switch_onto_a_branch_already_traced_adds_none(switched_twice):
     first, last = [w for w in sb if 0.95 < w["U"] / U_f < 0.952], [w for w in sb if w["U"] / U_f > 0.996]
     assert len(first) == 1 and len(last) == 1
     assert last[0]["status"] == "ok (on an earlier branch)" and last[0]["branch"] == first[0]["branch"]
+
+
+def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, asymmetric):
+    """The period-doubled branch born at 0.4045 U_f bends sharply at a grazing near 0.487 U_f (the switching
+    sequence gains two crossings), where a step holding the airspeed lands back on the branch already traced.
+    The shortest step is then taken once more with the airspeed free, and the branch runs on to its
+    symmetry-breaking end near 0.494 U_f. Its points past the bend are period-2 cycles of the exact plant."""
+    pd = [b for b in asymmetric.bifurcations if b.type == "period-doubling" and b.U < 0.41 * U_f][0]
+    branch = continue_orbit(rom4, GAP, switch_branch(rom4, GAP, pd), 0.38 * U_f, 0.52 * U_f)
+    assert not any("turned back" in r for r in branch.end_reasons)
+    assert branch.U.max() > 0.49 * U_f
+    o = branch.orbits[int(np.argmax(branch.U))]
+    plant = FreeplayPlant(rom4, o.U, GAP)
+    again = shoot(plant, o.x0, o.period_s, half_period_map=False)
+    assert again.period_s == pytest.approx(o.period_s, rel=1e-9)
+    peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 400).x[:6]).max(axis=1)
+    assert np.abs((plant.transition(o.x0, o.period_s / 2)[0][:6] - o.x0[:6]) / peak).max() > 1e-3

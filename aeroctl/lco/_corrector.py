@@ -66,6 +66,7 @@ class Problem:
         self.segments = SegmentFlow(model, hinge)
         self.seq = None  # (regions, durations) of the last orbit, or None: exact plant only
         self.fast = True  # evaluate on the segment flow (False: on the exact plant)
+        self.pin = True  # hold the airspeed where the branch is steep in it (False: pseudo-arclength always)
         self.counts = {"segments": 0, "exact": 0}  # corrected points by route
         self._flows: dict = {}  # id(v) -> (v, samples) of the points corrected lately on the segment flow
         self._known: dict = {}  # regions -> durations of the sequences seen lately
@@ -292,7 +293,7 @@ class Problem:
         one before ends the run (ShootingError: the caller shortens the arclength step).
         """
         v = v_pred.copy()
-        pinned = abs(t_dir[-1]) >= _PIN_U
+        pinned = self.pin and abs(t_dir[-1]) >= _PIN_U
         col, step, reads = None, np.inf, 0
         for it in range(1, max_iter + 1):
             try:

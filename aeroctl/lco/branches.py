@@ -99,9 +99,15 @@ def _job(model, hinge, U, U_min, U_max, t_settle, options):
 
 def _on(branch: OrbitBranch, orbit: PeriodicOrbit, rtol: float = 1e-4) -> bool:
     """Whether ``orbit`` lies on ``branch`` (between two of its points, matching period, amplitude and the
-    size of its mean: a cycle just off a symmetry-breaking point is not on the symmetric branch)."""
-    U, T, A = branch.U, np.array([o.period_s for o in branch.orbits]), branch.rms("beta")
-    M = np.abs([o.mean["beta"] for o in branch.orbits])
+    size of its mean: a cycle just off a symmetry-breaking point is not on the symmetric branch). The located
+    bifurcations count among its points (a fold lies beyond the last point before it)."""
+    located = {}
+    for b in branch.bifurcations:
+        located.setdefault(b.index, []).append(b.orbit)
+    points = [p for i, o in enumerate(branch.orbits) for p in located.get(i, []) + [o]] + \
+        located.get(len(branch.orbits), [])
+    U, T = np.array([o.U for o in points]), np.array([o.period_s for o in points])
+    A, M = np.array([o.rms["beta"] for o in points]), np.abs([o.mean["beta"] for o in points])
     for i in range(len(U) - 1):
         lo, hi = sorted((U[i], U[i + 1]))
         if not lo <= orbit.U <= hi:
@@ -112,7 +118,7 @@ def _on(branch: OrbitBranch, orbit: PeriodicOrbit, rtol: float = 1e-4) -> bool:
                 abs(M_i - abs(orbit.mean["beta"])) < 1e-2 * A_i:
             return True
     return any(abs(o.U - orbit.U) <= rtol * o.U and abs(o.period_s - orbit.period_s) <= rtol * o.period_s
-               for o in branch.orbits)
+               for o in points)
 
 
 def trace_branches(model: AeroelasticModel, hinge: FreeplayHinge, seeds_U, U_min: float, U_max: float,

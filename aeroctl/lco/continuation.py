@@ -39,7 +39,7 @@ import numpy as np
 
 from aeroctl._validate import check_int, check_positive
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
-from aeroctl.lco._corrector import SYMMETRIC, Problem, means
+from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, means
 from aeroctl.lco.bifurcations import events_between
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
 from aeroctl.model import AeroelasticModel
@@ -227,10 +227,15 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             if ds > _END_DS:  # the step overshot where the branch ends: close in on it
                 ds *= 0.5
                 continue
+            if prob.pin and abs(t[-1]) >= _PIN_U:  # the airspeed held beyond a sharp bend (at a grazing):
+                prob.pin = False  # the shortest step once more with the airspeed free before giving up
+                continue
+            prob.pin = True
             end = orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
             reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
                       if end else "branch turned back")
             break
+        prob.pin = True
         m_new, m_old = means(o_new), means(orbits[-1])
         near_symmetric = max(np.abs(m_new).max(), np.abs(m_old).max()) < _NEARSYMMETRIC
         if prob.asymmetric and (np.abs(m_new).max() < SYMMETRIC or (m_new @ m_old < 0 and near_symmetric)):
