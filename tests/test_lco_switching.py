@@ -188,3 +188,14 @@ def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, as
     assert again.period_s == pytest.approx(o.period_s, rel=1e-9)
     peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 400).x[:6]).max(axis=1)
     assert np.abs((plant.transition(o.x0, o.period_s / 2)[0][:6] - o.x0[:6]) / peak).max() > 1e-3
+    # across the bend a real multiplier passes -1 (the period-4 branch born at 0.4740 ends there); no corrected
+    # point reaches the root, so it is reported as detected, at the point after the step, not located
+    (pd2,) = [b for b in branch.bifurcations if b.type == "period-doubling" and not b.located]
+    before, after = branch.orbits[pd2.index - 1], branch.orbits[pd2.index]
+    assert after is pd2.orbit and 0.485 * U_f < pd2.U < 0.489 * U_f
+
+    def below_minus_one(orbit):  # real multipliers below -1, of the orbit shot again on the exact plant
+        mu = shoot(FreeplayPlant(rom4, orbit.U, GAP), orbit.x0, orbit.period_s, half_period_map=False).map_multipliers
+        return int(np.count_nonzero((np.abs(mu.imag) < 1e-9) & (mu.real < -1.0)))
+
+    assert below_minus_one(before) - below_minus_one(after) == 1

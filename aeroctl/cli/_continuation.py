@@ -69,7 +69,7 @@ def _branch_json(branch, U_f, delta, b):
 def _bifurcation_json(k, bif, U_f, delta):
     return {"type": bif.type, "branch": k, "U_ratio": bif.U / U_f, "U_m_s": bif.U,
             "frequency_hz": bif.orbit.frequency_hz, "rms_beta_over_delta": bif.orbit.rms["beta"] / delta,
-            "multiplier": bif.multiplier}
+            "multiplier": bif.multiplier, "located": bif.located}
 
 
 def _sweep_points(branch, U_f, delta):

@@ -47,12 +47,16 @@ class BifurcationPoint:
     orbit : PeriodicOrbit  The orbit at the located point.
     multiplier : complex  The critical multiplier of the solved map (NaN for a grazing).
     index : int  It lies between branch points ``index - 1`` and ``index``.
+    located : bool  False where its test changed sign between the two points but no corrected point
+        could be placed at the root (a sharp bend of the branch at a grazing): ``orbit`` is then the point
+        after the step and ``multiplier`` its multiplier nearest the critical one.
     """
 
     type: str
     orbit: PeriodicOrbit
     multiplier: complex
     index: int
+    located: bool = True
 
     @property
     def U(self) -> float:
@@ -231,7 +235,9 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     Returns
     -------
     list of BifurcationPoint
-        With ``index`` -1 for a point between the previous point and ``a``, else 0.
+        With ``index`` -1 for a point between the previous point and ``a``, else 0; ``located`` False
+        (at ``b``) for a fold or a multiplier through +-1 (or a pair through the circle) whose test changed
+        sign but whose root no corrected point reached.
     """
     fold = t_a[-1] * t_b[-1] < 0
     ta, tb = _orbit_tests(a), _orbit_tests(b)
@@ -294,7 +300,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         v, x_end, Phi, _ = at(s)
         return _map_jacobian(prob.rhs(v, x_end), Phi, prob.half)
 
-    def located(g, typ, mult=None, lo=0.0, known=None, first=None, slope=None):
+    def located(g, typ, mult=None, lo=0.0, known=None, first=None, slope=None, detected=True):
         if known is None:
             known = [(s_e, g(s_e)) for s_e in (lo, s_b)]  # the ends: known orbits, no correction
             if np.sign(known[0][1]) == np.sign(known[1][1]):
@@ -307,7 +313,10 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         try:
             s = _root(g, lo, s_b, _XTOL * abs(s_b - lo), known, first, slope)
             v, x_end, Phi, it = at(s)
-        except (RuntimeError, ShootingError, np.linalg.LinAlgError):  # not located: no point reported
+        except (RuntimeError, ShootingError, np.linalg.LinAlgError):  # not located: reported as detected
+            if detected:
+                m = complex(mult(b)) if mult is not None else complex(math.nan)
+                out.append(BifurcationPoint(type=typ, orbit=b, multiplier=m, index=0, located=False))
             return
         o = prob.orbit(v, x_end, Phi, it)
         m = complex(mult(o)) if mult is not None else complex(math.nan)
@@ -334,17 +343,20 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             g_k = lambda s: _pair_test(multipliers(s))  # noqa: E731  (the pair nearest the circle)
         else:
             g_k = lambda s, k=k: float(_tests(multipliers(s))[k])  # noqa: E731
-        located(g_k, typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]))
-        if out and out[-1].type == typ and not (abs(abs(out[-1].multiplier) - 1.0) <= _ON_CIRCLE and
+        located(g_k, typ, lambda o, k=k: _critical(o, (1.0, -1.0, None)[k]), detected=k < 2 or ca[1] != cb[1])
+        if out and out[-1].type == typ and out[-1].located and not (abs(abs(out[-1].multiplier) - 1.0) <= _ON_CIRCLE and
                                                 (k < 2 or abs(out[-1].multiplier.imag) > _REAL)):
-            out.pop()  # a neutral saddle (two real multipliers with product 1), not a torus
+            out.pop()  # a neutral saddle (two real multipliers with product 1), not a torus;
+            if k < 2:  # or, for +-1, a root the corrected points did not reach (det(M -+ I) did change sign)
+                out.append(BifurcationPoint(type=typ, orbit=b, multiplier=_critical(b, (1.0, -1.0)[k]), index=0,
+                                            located=False))
     if a.n_switches != b.n_switches:
 
         def h(s):  # the turning point nearest to an edge, signed: > 0 where the motion crosses that edge
             m = ends[s].edge_margins if s in ends else prob.orbit(*at(s)).edge_margins
             return float(m[np.argmin(np.abs(m))]) if m.size else math.inf
 
-        located(h, "grazing")
+        located(h, "grazing", detected=False)  # (a sign change may be a jump between turning points)
         if out and out[-1].type == "grazing" and np.abs(out[-1].orbit.edge_margins).min() > _GRAZE * prob.edge_scale:
             out.pop()  # the sign change was a jump between turning points, not one touching an edge
     return out
