@@ -39,7 +39,8 @@ def plot_continuation(branches, bifurcations=(), sweeps=(), describing=None, tit
         Each ``{"U_ratio", "rms_beta_over_delta", "frequency_hz", "stable"}``:
         arrays along the branch (``U_ratio`` = U / U_f [-], frequency [Hz]).
     bifurcations : sequence of dict
-        Each ``{"type", "U_ratio", "rms_beta_over_delta", "frequency_hz"}``.
+        Each ``{"type", "U_ratio", "rms_beta_over_delta", "frequency_hz"}``, and optionally ``"located"``
+        (False: detected between two points, not refined; drawn hollow).
     sweeps : sequence of dict
         Time-simulation points, each ``{"label", "U_ratio", "rms_beta_over_delta", "frequency_hz"}``
         (NaN where the run found no cycle).
@@ -65,9 +66,11 @@ def plot_continuation(branches, bifurcations=(), sweeps=(), describing=None, tit
                         label=f"branch {k + 1}, {'stable' if stable else 'unstable'}")
     for b in bifurcations:
         marker, color = _MARK.get(b["type"], ("*", "k"))
+        refined = b.get("located", True)
         for ax, (key, _) in zip(axes, _PANELS):
-            ax.plot([b["U_ratio"]], [b[key]], marker=marker, color=color, ls="none", ms=7, mec="k", mew=0.6,
-                    label=b["type"])
+            ax.plot([b["U_ratio"]], [b[key]], marker=marker, color=color, ls="none", ms=7,
+                    mec="k" if refined else color, mew=0.6 if refined else 1.2, mfc=color if refined else "none",
+                    label=b["type"] if refined else f"{b['type']} (detected, not located)")
     for k, sw in enumerate(sweeps):
         for ax, (key, _) in zip(axes, _PANELS):
             ax.plot(sw["U_ratio"], sw[key], ls="none", marker="o+"[k % 2], ms=5, mfc="none", color="0.35",
