@@ -207,6 +207,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
+    prob.pin = True
     rms_ref = dict(start.rms)
     d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
