@@ -10,7 +10,7 @@ from aeroctl.lco import analyze
 from aeroctl.lco.branches import trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
-from aeroctl.lco.switching import critical_direction, switch_branch
+from aeroctl.lco.switching import SWITCHABLE, critical_direction, switch_branch
 
 GAP = FreeplayHinge.from_deg(2.12)
 
@@ -171,6 +171,17 @@ def test_a_switch_onto_a_branch_already_traced_adds_none(switched_twice):
     first, last = [w for w in sb if 0.95 < w["U"] / U_f < 0.952], [w for w in sb if w["U"] / U_f > 0.996]
     assert len(first) == 1 and len(last) == 1
     assert last[0]["status"] == "ok (on an earlier branch)" and last[0]["branch"] == first[0]["branch"]
+
+
+@pytest.mark.slow
+def test_a_point_detected_but_not_located_is_not_switched_at(switched_twice):
+    """The period-doubling detected across the sharp bend of the branch born at 0.4045 U_f has no orbit at
+    its root: no switch is tried there, and the report says why."""
+    U_f, found = switched_twice
+    unlocated = [b for br in found.branches for b in br.bifurcations if not b.located and b.type in SWITCHABLE]
+    assert unlocated
+    entries = [w for w in found.switched if any(w["U"] == b.U and w["type"] == b.type for b in unlocated)]
+    assert entries and all(w["branch"] is None and "not located" in w["status"] for w in entries)
 
 
 def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, asymmetric):

@@ -204,6 +204,10 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
         for i in todo:
             for b in [b for b in branches[i].bifurcations if b.type in SWITCHABLE]:
                 entry = {"from": i, "type": b.type, "U": b.U, "status": "ok", "branch": None}
+                if not b.located:
+                    entry["status"] = "not switched: the point was detected between two points, not located"
+                    report.append(entry)
+                    continue
                 try:
                     start = switch_branch(model, hinge, b)
                 except (ShootingError, ValueError, np.linalg.LinAlgError) as exc:
