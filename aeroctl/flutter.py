@@ -49,6 +49,17 @@ class FlutterResult:
         """Flutter frequency [Hz]."""
         return self.frequency_rad_s / (2 * np.pi)
 
+    def is_divergence(self, b: float) -> bool:
+        """Whether the instability is static divergence: a real eigenvalue through zero, reduced frequency
+        ``omega b / U`` below 1e-6 (no oscillation), rather than flutter.
+
+        Parameters
+        ----------
+        b : float
+            Semichord [m].
+        """
+        return bool(self.frequency_rad_s * b < 1e-6 * self.speed_m_s)
+
     def as_dict(self) -> dict:
         """JSON-friendly summary."""
         return {"speed_m_s": self.speed_m_s, "frequency_rad_s": self.frequency_rad_s,

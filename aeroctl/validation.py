@@ -96,7 +96,7 @@ def _reference_flutter(base: AeroelasticModel) -> FlutterResult:
     except ValueError as err:  # stable up to the limit (or unstable from the start): no flutter point
         raise ValueError(f"{err} ({limit}). {needs}; aeroctl.flutter.flutter_speed(model, U_max=...) searches "
                          "beyond the limit") from err
-    if fl.frequency_rad_s * base.section.b < 1e-6 * fl.speed_m_s:  # reduced frequency ~ 0: a real eigenvalue
+    if fl.is_divergence(base.section.b):
         raise ValueError(f"no flutter found: below {limit}, the first instability is static "
                          f"divergence at {fl.speed_m_s:.2f} m/s (a real eigenvalue, zero frequency), not flutter. "
                          f"{needs}; aeroctl.flutter.eigen_sweep follows its eigenvalue branches beyond the "

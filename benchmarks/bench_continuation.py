@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from aeroctl.flutter import flutter_speed  # noqa: E402
 from aeroctl.freeplay import FreeplayHinge  # noqa: E402
-from aeroctl.lco import regime_boundaries, sweep  # noqa: E402
+from aeroctl.lco import regime_boundaries_ratio, sweep  # noqa: E402
 from aeroctl.lco.branches import hysteresis_interval, trace_branches  # noqa: E402
 from aeroctl.model import AeroelasticModel  # noqa: E402
 
@@ -95,8 +95,8 @@ def main(argv=None):
         "sweep": {"speeds": speeds, "directions": 2, "seconds_per_speed": 2 * t_part, "time_s": t_sweep,
                   "cpu_s": c_sweep,
                   "step_U_ratio": float(ratios[1] - ratios[0]),
-                  "boundaries_up": _ratios(regime_boundaries(sweeps[0]), U_f),
-                  "boundaries_down": _ratios(regime_boundaries(sweeps[1]), U_f)},
+                  "boundaries_up": regime_boundaries_ratio(sweeps[0]),
+                  "boundaries_down": regime_boundaries_ratio(sweeps[1])},
         "continuation": {"branches": branches, "points": n_points, "time_s": t_cont,
                          "cpu_s": c_cont, "ds_max": args.ds_max, "seed_t_settle_s": args.t_settle,
                          "time_per_point_s": t_cont / n_points,
@@ -112,11 +112,6 @@ def main(argv=None):
     if args.figs_9_10:
         out["figs_9_10"] = _three_gaps(model, U_f, ratios, t_part, args.gap_deg, found, c_sweep, c_cont)
     print(json.dumps(out, indent=2))
-
-
-def _ratios(boundaries, U_f):
-    """Regime boundaries [m/s] as ``U / U_f`` (this benchmark reports ratios)."""
-    return {k: None if v is None else v / U_f for k, v in boundaries.items()}
 
 
 def _three_gaps(model, U_f, ratios, t_part, gap_deg, found, c_sweep, c_cont):

@@ -12,7 +12,7 @@ import numpy as np
 
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import PAPER_GAPS_DEG, FreeplayHinge
-from aeroctl.lco import regime_boundaries, sweep
+from aeroctl.lco import regime_boundaries_ratio, sweep
 from aeroctl.model import AeroelasticModel
 from aeroctl.section import TypicalSection
 
@@ -32,8 +32,8 @@ def main():
         U_f = flutter_speed(model).speed_m_s
         out[name] = {"U_f_m_s": U_f}
         for direction in ("up", "down"):
-            edges = regime_boundaries(sweep(model, hinge, ratios * U_f, direction=direction, U_f=U_f))  # [m/s]
-            out[name][direction] = {k: None if U is None else round(U / U_f, 6) for k, U in edges.items()}
+            edges = regime_boundaries_ratio(sweep(model, hinge, ratios * U_f, direction=direction, U_f=U_f))
+            out[name][direction] = {k: None if r is None else round(r, 6) for k, r in edges.items()}
     print(json.dumps(out, indent=1))
 
 

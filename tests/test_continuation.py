@@ -11,7 +11,7 @@ from aeroctl.lco._corrector import Problem
 from aeroctl.lco.branches import hysteresis_interval, trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.segments import SequenceError
-from aeroctl.lco.shooting import ShootingError, _orbit_scale, orbit_from_run, shoot
+from aeroctl.lco.shooting import ShootingError, _orbit_scale, orbit_from_run, residual, shoot
 
 GAP = FreeplayHinge.from_deg(2.12)
 
@@ -232,6 +232,15 @@ def test_jacobian_at_a_point_off_the_current_sequence(rom4, U_f):
     prob = Problem(rom4, GAP, start, _orbit_scale(FreeplayPlant(rom4, start.U, GAP), start.x0, start.period_s))
     v = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
     right = prob.jacobian_at(v)
+    # independent: the exact plant's shooting Jacobian, and a central difference of its residual in U
+    x, tau, U = prob.unpack(v)
+    n, s = prob.n, prob.s
+    J = residual(FreeplayPlant(rom4, U, GAP), x, tau, start.half_period_map)[1]
+    F_hi, F_lo = (residual(FreeplayPlant(rom4, U * (1 + e), GAP), x, tau, start.half_period_map)[0]
+                  for e in (1e-5, -1e-5))
+    exact = np.column_stack([J, (F_hi - F_lo) / (2e-5 * U)]) * s[None, :] / s[:n, None]
+    assert np.allclose(right[:, :n], exact[:, :n], rtol=0, atol=1e-10 * np.abs(exact).max())
+    assert np.allclose(right[:, n], exact[:, n], rtol=0, atol=1e-5 * np.abs(exact[:, n]).max())  # (difference)
     regions, durations = prob.seq
     prob.seq = (regions + (1 if regions[-1] != 1 else 2,), np.append(durations, 1e-16))
     with pytest.raises(SequenceError):

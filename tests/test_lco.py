@@ -14,6 +14,7 @@ from aeroctl.lco import (
     cycle_rms,
     poincare_crossings,
     regime_boundaries,
+    regime_boundaries_ratio,
     sweep,
 )
 
@@ -173,6 +174,8 @@ def test_regime_boundaries_are_in_m_per_s(U_f):
                      metrics=[met("divergent", math.nan), met("lco", 8.0), met("lco", 3.5), met("lco", 3.0),
                               met("decay", math.nan)])
     assert regime_boundaries(br) == {"lco_onset": 11.0, "jump": 15.0, "divergence": 17.0}
+    assert regime_boundaries_ratio(br) == pytest.approx({"lco_onset": 11.0 / U_f, "jump": 15.0 / U_f,
+                                                         "divergence": 17.0 / U_f}, rel=1e-15)
 
 
 def test_sweep_refuses_the_old_call_in_degrees_and_ratios(rom4):

@@ -122,7 +122,7 @@ def test_trace_branches_switches_to_the_asymmetric_branch_a_seed_finds(rom4, U_f
 
 def test_a_stable_period_doubled_cycle_attracts_runs_of_the_exact_plant(rom4, U_f, asymmetric):
     """The period-doubled branch born at 0.444 U_f has stable stretches (multipliers inside the circle; near
-    0.435, 0.447 and 0.49 U_f): a 40 s run started off its most stable cycle (1e-4 of each state) settles back
+    0.435 and 0.49 U_f): a 40 s run started off its most stable cycle (1e-4 of each state) settles back
     on it, period and RMS to 1e-6."""
     pd = [b for b in asymmetric.bifurcations if b.type == "period-doubling" and b.U > 0.44 * U_f][0]
     branch = continue_orbit(rom4, GAP, switch_branch(rom4, GAP, pd), 0.38 * U_f, 0.52 * U_f)

@@ -25,7 +25,7 @@ from aeroctl.cli._common import (
 )
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import PAPER_GAPS_DEG, FreeplayHinge, FreeplayPlant, edge_initial_state
-from aeroctl.lco import analyze, bifurcation, regime_boundaries
+from aeroctl.lco import analyze, bifurcation, regime_boundaries_ratio
 from aeroctl.model import AeroelasticModel
 from aeroctl.plotting import plot_bifurcation, plot_frequency, plot_time_histories
 from aeroctl.section import TypicalSection
@@ -112,20 +112,6 @@ def _figures(summaries, fig9_path: str, fig10_path: str | None = None) -> list[s
                         fig10_path)]
 
 
-def _boundaries_ratio(branch) -> dict:
-    """:func:`regime_boundaries` of a sweep in ``U / U_f`` (the JSON's unit).
-
-    The library gives each boundary in m/s, the midpoint of the two
-    bracketing speeds; here it is the midpoint of their ratios (the number
-    the JSON always held, not the m/s midpoint divided by ``U_f``, which
-    can differ in the last digit).
-    """
-    order = np.argsort(branch.U, kind="stable")
-    U, r = branch.U[order], branch.U_ratio[order]
-    ratio_at = {float(0.5 * (U[i - 1] + U[i])): float(0.5 * (r[i - 1] + r[i])) for i in range(1, len(U))}
-    return {k: None if v is None else ratio_at.get(v, v / branch.U_f) for k, v in regime_boundaries(branch).items()}
-
-
 def _bifurcation(args):
     """Path-following sweeps up and down in U for each gap (Figs. 9, 10)."""
     model = _flapped_model(args)
@@ -138,7 +124,7 @@ def _bifurcation(args):
     summaries = [br.as_dict(model.section.b) for br in branches]
     return {"U_f_m_s": U_f, "U_f_model": U_f_model, "model": describe_model(model), "gaps_deg": args.gap_deg,
             "ratios": sorted(args.ratios), "branches": summaries,
-            "boundaries": [{"gap_deg": br.gap_deg, "direction": br.direction, **_boundaries_ratio(br)}
+            "boundaries": [{"gap_deg": br.gap_deg, "direction": br.direction, **regime_boundaries_ratio(br)}
                            for br in branches],
             "figures": _figures(summaries, args.output) if args.output else []}
 
@@ -212,7 +198,7 @@ def paper_figures(out_dir: str, quick: bool = False, bar=None, section=None):
     summaries = [br.as_dict(rom4.section.b) for br in branches]
     figures["fig9"], figures["fig10"] = _figures(summaries, os.path.join(out_dir, "fig9_amplitudes.png"),
                                                  os.path.join(out_dir, "fig10_frequency.png"))
-    summary["fig9_boundaries"] = [{"gap_deg": br.gap_deg, "direction": br.direction, **_boundaries_ratio(br)}
+    summary["fig9_boundaries"] = [{"gap_deg": br.gap_deg, "direction": br.direction, **regime_boundaries_ratio(br)}
                                   for br in branches]
     summary["fig9_branches"] = summaries
     done()

@@ -56,8 +56,8 @@ def _modes(args):
 def _flutter(args):
     model = model_from_args(args)
     fl = flutter_speed(model, U_max=args.U_max)
-    divergence = fl.frequency_rad_s * model.section.b < 1e-6 * fl.speed_m_s  # a real eigenvalue through zero
-    return {**fl.as_dict(), "instability": "divergence" if divergence else "flutter", "model": describe_model(model)}
+    return {**fl.as_dict(), "instability": "divergence" if fl.is_divergence(model.section.b) else "flutter",
+            "model": describe_model(model)}
 
 
 def _inflow(args):

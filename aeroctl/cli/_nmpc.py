@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from aeroctl.cli._common import (
+    GAP_DEG_RANGE,
     add_model_args,
     add_output_args,
     add_reference_args,
@@ -46,8 +47,8 @@ def _nmpc(args):
         raise ValueError(f"--horizon must be >= 1, got {args.horizon}")
     if not 0 <= args.delay_samples <= args.horizon:
         raise ValueError(f"--delay-samples must be in [0, --horizon = {args.horizon}], got {args.delay_samples}")
-    if not 0 <= args.gap_deg <= 45:  # (a finite float: argparse's float also takes nan)
-        raise ValueError(f"--gap-deg must be in [0, 45] deg (0: no freeplay), got {args.gap_deg}")
+    if not 0 <= args.gap_deg <= GAP_DEG_RANGE[1]:  # (a finite float: argparse's float also takes nan)
+        raise ValueError(f"--gap-deg must be in [0, {GAP_DEG_RANGE[1]:g}] deg (0: no freeplay), got {args.gap_deg}")
     if args.t_on >= args.t_end:
         raise ValueError(f"--t-on {args.t_on} must be before --t-end {args.t_end}")
     if args.dt >= args.t_end - args.t_on:

@@ -29,11 +29,11 @@ from aeroctl.lco.metrics import (
 )
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, orbit_from_run, shoot
 from aeroctl.lco.signals import cycle_rms, poincare_crossings
-from aeroctl.lco.sweep import SweepBranch, bifurcation, regime_boundaries, sweep
+from aeroctl.lco.sweep import SweepBranch, bifurcation, regime_boundaries, regime_boundaries_ratio, sweep
 from aeroctl.lco.switching import switch_branch
 
 __all__ = ["LcoMetrics", "SweepBranch", "REGIMES", "DOF", "poincare_crossings", "cycle_rms", "steady_window",
-           "analyze", "floquet_multipliers", "sweep", "bifurcation", "regime_boundaries",
+           "analyze", "floquet_multipliers", "sweep", "bifurcation", "regime_boundaries", "regime_boundaries_ratio",
            "PeriodicOrbit", "ShootingError", "shoot", "orbit_from_run", "BifurcationPoint", "OrbitBranch",
            "continue_orbit", "switch_branch", "BranchSet", "trace_branches", "hysteresis_interval",
            "equivalent_stiffness", "describing_solutions", "compare_with_branch"]

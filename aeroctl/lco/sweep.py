@@ -27,7 +27,7 @@ from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco.metrics import analyze
 from aeroctl.model import AeroelasticModel
 
-__all__ = ["SweepBranch", "sweep", "bifurcation", "regime_boundaries"]
+__all__ = ["SweepBranch", "sweep", "bifurcation", "regime_boundaries", "regime_boundaries_ratio"]
 
 
 def _old_api(what: str, value, many: bool = False) -> str:
@@ -354,7 +354,7 @@ def regime_boundaries(branch: SweepBranch, jump_ratio: float = 1.5) -> dict:
     limit cycle) and ``divergence`` (first change to
     divergent), each the midpoint between the two bracketing speeds [m/s],
     or None. For a "down" sweep these are where each regime was lost.
-    Divide by ``branch.U_f`` for the paper's ``U / U_f``.
+    :func:`regime_boundaries_ratio` gives them as the paper's ``U / U_f``.
 
     Parameters
     ----------
@@ -363,15 +363,20 @@ def regime_boundaries(branch: SweepBranch, jump_ratio: float = 1.5) -> dict:
     jump_ratio : float
         Frequency ratio that marks the jump [-].
     """
+    return _boundaries(branch, "U", jump_ratio)
+
+
+def _boundaries(branch, coordinate: str, jump_ratio: float) -> dict:
+    """:func:`regime_boundaries` as midpoints of ``branch.<coordinate>`` (``U`` [m/s] or ``U_ratio`` [-])."""
     if not isinstance(branch, SweepBranch):
         raise TypeError(f"branch must be a SweepBranch, got {type(branch).__name__}")
     order = np.argsort(branch.U, kind="stable")
-    U, f = branch.U[order], branch.frequency_hz[order]
+    at, f = getattr(branch, coordinate)[order], branch.frequency_hz[order]
     reg = [branch.regimes[i] for i in order]
     out = {"lco_onset": None, "jump": None, "divergence": None}
     f_low = next((x for x in f if np.isfinite(x)), math.nan)
-    for i in range(1, len(U)):
-        mid = float(0.5 * (U[i - 1] + U[i]))
+    for i in range(1, len(at)):
+        mid = float(0.5 * (at[i - 1] + at[i]))
         if out["lco_onset"] is None and reg[i - 1] == "decay" and reg[i] in ("lco", "nonperiodic"):
             out["lco_onset"] = mid
         if out["jump"] is None and np.isfinite(f[i - 1]) and f[i] > jump_ratio * f_low:
@@ -379,3 +384,18 @@ def regime_boundaries(branch: SweepBranch, jump_ratio: float = 1.5) -> dict:
         if out["divergence"] is None and reg[i] == "divergent" and reg[i - 1] != "divergent":
             out["divergence"] = mid
     return out
+
+
+def regime_boundaries_ratio(branch: SweepBranch, jump_ratio: float = 1.5) -> dict:
+    """:func:`regime_boundaries` in the paper's coordinates, ``U / U_f`` [-] (``branch.U_f``), for plots,
+    tables and JSON: the midpoints of the bracketing ratios :attr:`SweepBranch.U_ratio` (equal to the
+    boundaries in m/s over ``U_f`` to rounding, and as short as the ratios the caller gave).
+
+    Parameters
+    ----------
+    branch : SweepBranch
+        A sweep.
+    jump_ratio : float
+        Frequency ratio that marks the jump [-].
+    """
+    return _boundaries(branch, "U_ratio", jump_ratio)
