@@ -91,6 +91,33 @@ def test_two_levels_of_switching_on_the_default_seeds_run_to_the_end(capsys):
     assert d["switched"] and all(w["status"] for w in d["switched"])
     pd = [w for w in d["switched"] if w["type"] == "period-doubling" and w["status"] == "ok"]
     assert any(0.40 < w["U_ratio"] < 0.45 for w in pd)
+    # No branch repeats part of another: the period-4 loop between 0.4463 and 0.4729 U_f was reported twice,
+    # once in full (from 0.4729) and once stopped short at 0.4724 (from 0.4463, its corrector failing there).
+    branches = d["branches"]
+    for i, a in enumerate(branches):
+        for j, b in enumerate(branches):
+            if i != j:
+                assert not all(_on_json(b, a, k) for k in _probes(a)), (i, j)
+
+
+def _probes(br):
+    n = len(br["U_ratio"])
+    return [k * (n - 1) // 6 for k in range(1, 6)] if n >= 7 else []
+
+
+def _on_json(b, a, k):
+    """Whether point ``k`` of branch ``a`` lies on a segment between consecutive points of ``b`` (airspeed
+    inside it, frequency and RMS of beta within 1 % of the straight line between them)."""
+    U, f, r = a["U_ratio"][k], a["frequency_hz"][k], a["rms_beta_over_delta"][k]
+    for m in range(len(b["U_ratio"]) - 1):
+        U0, U1 = b["U_ratio"][m], b["U_ratio"][m + 1]
+        if min(U0, U1) <= U <= max(U0, U1):
+            w = 0.0 if U1 == U0 else (U - U0) / (U1 - U0)
+            f_m = b["frequency_hz"][m] + w * (b["frequency_hz"][m + 1] - b["frequency_hz"][m])
+            r_m = b["rms_beta_over_delta"][m] + w * (b["rms_beta_over_delta"][m + 1] - b["rms_beta_over_delta"][m])
+            if abs(f_m - f) < 1e-2 * f and abs(r_m - r) < 1e-2 * r:
+                return True
+    return False
 
 
 def test_full_peters_model_continues_in_its_modal_coordinates(capsys, peters10, U_f_peters):

@@ -210,3 +210,22 @@ def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, as
         return int(np.count_nonzero((np.abs(mu.imag) < 1e-9) & (mu.real < -1.0)))
 
     assert below_minus_one(before) - below_minus_one(after) == 1
+
+
+_WEIGHT = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
+           "grazing": 0}
+
+
+@pytest.mark.slow
+def test_multipliers_leave_the_circle_only_across_a_reported_event(switched_twice):
+    """Over every step of every branch, the number of multipliers outside the unit circle changes only by the
+    events reported in that step (a fold or a multiplier through +-1 moves one, a torus two): none missed,
+    e.g. two real ones through -1 in one step, where det(M + I) keeps its sign. Two real multipliers meeting
+    off the circle (and leaving the real axis) change nothing."""
+    _, found = switched_twice
+    for i, br in enumerate(found.branches):
+        for k in range(1, len(br.orbits)):
+            out = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0)) for o in br.orbits[k - 1:k + 1]]
+            weight = sum(_WEIGHT[b.type] for b in br.bifurcations if b.index == k)
+            change = abs(out[1] - out[0])
+            assert change <= weight and (weight - change) % 2 == 0, (i, k, out, weight)

@@ -218,12 +218,20 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
                     if entry["branch"] is None and U_min < start.U < U_max:
                         branch = continue_orbit(model, hinge, start, U_min, U_max, **options)
                         entry["branch"] = _earlier(branches, branch, i)
-                        if entry["branch"] is None:
-                            branches.append(branch)
-                            entry["branch"] = len(branches) - 1
-                            new.append(entry["branch"])
-                        else:
+                        if entry["branch"] is not None:
                             entry["status"] = "ok (on an earlier branch)"
+                        else:
+                            j = next((j for j, other in enumerate(branches) if j != i and _earlier([branch], other,
+                                                                                                  None) == 0), None)
+                            if j is None:  # a branch of its own
+                                branches.append(branch)
+                                j = len(branches) - 1
+                            else:  # an earlier trace of it stopped short (e.g. its corrector failed): replaced
+                                branches[j] = branch
+                                entry["status"] = "ok (extends an earlier branch, traced before only in part)"
+                            entry["branch"] = j
+                            if j not in new:
+                                new.append(j)
                     elif entry["branch"] is not None:
                         entry["status"] = "ok (on an earlier branch)"
                     else:
@@ -237,7 +245,8 @@ def _earlier(branches, branch, source):
     """Index of an earlier branch (not ``source``) that holds all the orbits at 1/6 .. 5/6 of the way along
     ``branch`` (it adds nothing to it), or None. A switched orbit just beyond the last point of the branch it
     lies on (one that ended closing in on the same pitchfork) is not caught by :func:`_on`, but the branch
-    continued from it is."""
+    continued from it is. The other way round (``[new]`` as ``branches``, an earlier branch as ``branch``) it
+    tells an earlier trace that stopped short on the new branch."""
     n = len(branch.orbits)
     if n < 7:
         return None
