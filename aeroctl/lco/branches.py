@@ -201,7 +201,7 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
     report, todo = [], list(range(len(branches)))
     for _ in range(levels):
         new = []
-        for i in todo:
+        for pos, i in enumerate(todo):
             for b in [b for b in branches[i].bifurcations if b.type in SWITCHABLE]:
                 entry = {"from": i, "type": b.type, "U": b.U, "status": "ok", "branch": None}
                 if not b.located:
@@ -230,7 +230,7 @@ def _switch(model, hinge, branches, U_min, U_max, options, levels):
                                 branches[j] = branch
                                 entry["status"] = "ok (extends an earlier branch, traced before only in part)"
                             entry["branch"] = j
-                            if j not in new:
+                            if j not in new and j not in todo[pos + 1:]:  # its points switched at once
                                 new.append(j)
                     elif entry["branch"] is not None:
                         entry["status"] = "ok (on an earlier branch)"
