@@ -1,6 +1,8 @@
 """Branch switching at symmetry-breaking and period-doubling points, checked on the exact plant and against
 the cycles long simulations settle on."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -229,3 +231,19 @@ def test_multipliers_leave_the_circle_only_across_a_reported_event(switched_twic
             weight = sum(_WEIGHT[b.type] for b in br.bifurcations if b.index == k)
             change = abs(out[1] - out[0])
             assert change <= weight and (weight - change) % 2 == 0, (i, k, out, weight)
+
+
+def test_a_brief_excursion_between_two_samples_is_not_lost(rom4, U_f):
+    """Asymmetric gap (-0.61, +1.041 deg): near a grazing of the period-doubled branch born at 0.4702 U_f the
+    flap crossed an edge for less than one sample interval; the region check saw only the samples, the
+    switching sequence kept its old crossings, and seven points were not cycles of the exact plant (closure
+    6e-5 of the peaks). Every point of both branches closes on the exact plant."""
+    hinge = FreeplayHinge(math.radians(-0.61), math.radians(1.041))
+    found = trace_branches(rom4, hinge, [0.496 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0, switch=1)
+    assert len(found.branches) == 2
+    for br in found.branches:
+        for o in br.orbits:
+            plant = FreeplayPlant(rom4, o.U, hinge)
+            peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
+            closure = np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max()
+            assert closure < 1e-8, (o.U / U_f, closure)

@@ -34,6 +34,7 @@ import scipy.linalg
 
 from aeroctl.freeplay import IB, IBD, FreeplayHinge
 from aeroctl.lco._modal import affine_form, divided, modal_form
+from aeroctl.lco.signals import turning_points
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["SegmentFlow", "SequenceError"]
@@ -350,8 +351,9 @@ class SegmentFlow:
         Raises
         ------
         SequenceError
-            A sample lies outside the region its segment assumes (the
-            sequence has changed).
+            A sample, or a turning point of beta between two samples of one
+            segment (cubic Hermite, :func:`aeroctl.lco.signals.turning_points`),
+            lies outside the region its segment assumes (the sequence has changed).
         """
         Z = self.matrices(U)
         n = self.n
@@ -364,9 +366,11 @@ class SegmentFlow:
         bounds = np.cumsum(durations)
         bounds[-1] = t[-1] + dt  # the end sample belongs to the last segment
         lo, hi = self.hinge.delta_lo - self._tol, self.hinge.delta_hi + self._tol
+        region = np.empty(count + 1, dtype=int)  # the region each sample's segment assumes
         for r, t1 in zip(regions, bounds):
             k_end = min(int(np.searchsorted(t, t1, side="left")), count + 1)
             if k_end > k:
+                region[k:k_end] = r
                 form = self._forms[U][r]
                 if form is None:
                     Zr = Z[r]
@@ -389,6 +393,12 @@ class SegmentFlow:
                     raise SequenceError("the flow leaves a segment's region: the switching sequence has changed")
             y = self._region_flow(U, r, t1 - t0, y)[0] if t1 <= t[-1] else y
             t0, k = t1, max(k, k_end)
+        i, _, b = turning_points(t, Y[:, IB], Y[:, IBD], Y[:, rows])  # an excursion between two samples
+        keep = region[i] == region[i + 1]
+        r, b = region[i][keep], b[keep]
+        if np.any((r != 2) & (b > np.where(r == 1, hi, self.hinge.delta_lo + self._tol))) or \
+                np.any((r != 0) & (b < np.where(r == 1, lo, self.hinge.delta_hi - self._tol))):
+            raise SequenceError("a turning point between two samples leaves its segment's region")
         return t, Y[:, :rows].T, Y[:, rows]
 
     def _sample_rows(self, U, r, rows):

@@ -130,6 +130,28 @@ def cycle_rms(t, value, rate, t_a: float, t_b: float) -> tuple[float, float]:
     return math.sqrt(max(integral(vv * vv, 2 * vv * dd) / span, 0.0)), mean
 
 
+def turning_points(t, beta, rate, acc):
+    """``(i, sign, beta_turn)``: the turning points of sampled ``beta``, each between samples ``i`` and ``i + 1``
+    (``sign`` -1 at a maximum, +1 at a minimum), its value from the cubic Hermite interpolant of ``beta`` at
+    the root of the one of ``beta_dot`` (exact slopes ``beta_dot`` and ``beta_ddot``: O(dt^4)).
+
+    Parameters
+    ----------
+    t : ndarray (k,)
+        Increasing sample times [s].
+    beta, rate, acc : ndarray (k,)
+        ``beta`` [rad], ``beta_dot`` [rad/s] and ``beta_ddot`` [rad/s^2] there.
+    """
+    down, up = ((rate[:-1] > 0) & (rate[1:] <= 0)), ((rate[:-1] < 0) & (rate[1:] >= 0))
+    i = np.concatenate([np.flatnonzero(down), np.flatnonzero(up)])  # maxima of beta, then minima
+    sgn = np.where(down[i], -1.0, 1.0)  # beta_dot (times sgn) rises through zero in each interval
+    h = t[i + 1] - t[i]
+    s = _hermite_fraction(sgn * rate[i], sgn * acc[i] * h, sgn * rate[i + 1], sgn * acc[i + 1] * h)
+    b_turn = ((2 * s - 3) * s * s + 1) * beta[i] + ((s - 2) * s + 1) * s * h * rate[i] + \
+        (3 - 2 * s) * s * s * beta[i + 1] + (s - 1) * s * s * h * rate[i + 1]  # cubic Hermite of beta there
+    return i, sgn, b_turn
+
+
 _DOF = {"h": (0, 3), "alpha": (1, 4), "beta": (IB, IBD)}  # (value, rate) rows of each degree of freedom
 
 
@@ -168,14 +190,7 @@ def sampled_signals(t, X, acc, hinge, period_s: float):
     else:
         for name, (i, j) in _DOF.items():
             rms[name], mean[name] = cycle_rms(t, X[i], X[j], 0.0, t_b)
-    rate, beta = X[IBD], X[IB]
-    down, up = ((rate[:-1] > 0) & (rate[1:] <= 0)), ((rate[:-1] < 0) & (rate[1:] >= 0))
-    i = np.concatenate([np.flatnonzero(down), np.flatnonzero(up)])  # maxima of beta, then minima
-    sgn = np.where(down[i], -1.0, 1.0)  # beta_dot (times sgn) rises through zero in each interval
-    h = t[i + 1] - t[i]
-    s = _hermite_fraction(sgn * rate[i], sgn * acc[i] * h, sgn * rate[i + 1], sgn * acc[i + 1] * h)
-    b_turn = ((2 * s - 3) * s * s + 1) * beta[i] + ((s - 2) * s + 1) * s * h * rate[i] + \
-        (3 - 2 * s) * s * s * beta[i + 1] + (s - 1) * s * s * h * rate[i + 1]  # cubic Hermite of beta there
+    _, sgn, b_turn = turning_points(t, X[IB], X[IBD], acc)
     lo, hi = hinge.delta_lo, hinge.delta_hi
     margins = -sgn * (b_turn - np.where(np.abs(b_turn - hi) <= np.abs(b_turn - lo), hi, lo))  # to the nearer edge
     side = np.sign(X[IB, 1:-1] - np.array([[lo], [hi]]))  # x0 itself may sit on an edge: the closing
