@@ -1,6 +1,8 @@
 """Branches of limit cycles by continuation: stability changes where the multipliers say, folds,
 agreement with time simulation, gap scaling, bad input."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -247,3 +249,23 @@ def test_jacobian_at_a_point_off_the_current_sequence(rom4, U_f):
         prob.evaluate(v)
     assert np.allclose(prob.jacobian_at(v), right, rtol=0, atol=1e-9 * np.abs(right).max())
     assert prob.seq[0] == regions
+
+
+def test_a_closed_branch_is_traced_once_and_closes_on_its_start(rom4, U_f):
+    """A gap offset from zero (0.45 .. 4.0 deg, a preload) has an isola of cycles between folds near 0.40 and
+    0.88 U_f. It was traced around and around to max_points (801 points, four laps each way); it now stops
+    where a step passes its start, and the other direction is not traced."""
+    hinge = FreeplayHinge(math.radians(0.45), math.radians(4.0))
+    (br,) = trace_branches(rom4, hinge, [0.77 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert all(r.startswith("closed loop") for r in br.end_reasons)
+    first, last = br.orbits[0], br.orbits[-1]
+    assert last.U == first.U and last.period_s == first.period_s
+    assert 0.38 < br.U.min() / U_f < 0.42 and 0.86 < br.U.max() / U_f < 0.90  # both folds on the loop
+    key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]]
+                    for o in br.orbits[:-1]])
+    gaps = [np.abs(key[i + 1:] - key[i]).max(axis=1).min() for i in range(len(key) - 1)]
+    assert min(gaps) > 1e-6  # no cycle visited twice: one lap
+    for o in br.orbits[::10]:  # and each point a cycle of the exact plant
+        plant = FreeplayPlant(rom4, o.U, hinge)
+        peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
+        assert np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max() < 1e-8

@@ -52,6 +52,9 @@ _END_DS = 1e-3  # steps are halved down to this where they pass through an end o
 _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
+_HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
+_AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
+CLOSED = "closed loop: the branch returns to its start (an isola)"
 
 
 @dataclass(frozen=True)
@@ -182,6 +185,9 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     Jv0 = prob.jacobian_at(v0)
     halves, reasons = {}, {}
     for direction in directions:
+        if CLOSED in reasons.values():  # traced whole the other way
+            reasons[direction] = CLOSED
+            continue
         e = np.zeros(prob.n + 1)
         e[-1] = direction
         t0 = prob.tangent(Jv0, e)
@@ -206,6 +212,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
+    v_start, away = v.copy(), False  # the start (in its own units), and whether the branch has left it
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     prob.pin = True
     rms_ref = dict(start.rms)
@@ -258,10 +265,23 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
                          "cycles half a period later)"
                 break
             d_old = d_new
+        home = v_start * prob.s0 / prob.s  # the start in the current units
+        chord, to_home = v_new - v, home - v
+        lam = float(chord @ to_home) / float(chord @ chord)
+        if away and 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
+            v_new, o_new, it = home, start, 0  # the step passes the start: the loop closes there
+            t_new = (home - v) / np.linalg.norm(home - v)
+            reason = CLOSED
+        away = away or np.linalg.norm((v_new - home) * prob.s / prob.s0) > _AWAY * np.linalg.norm(
+            chord * prob.s / prob.s0)
         if locate:
             bif += [replace(b, index=len(orbits) + b.index)
                     for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol,
                                                   orbits[-2] if len(orbits) > 1 else None)]
+        if reason == CLOSED:
+            orbits.append(start)
+            its.append(0)
+            break
         v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)
         its.append(it)
