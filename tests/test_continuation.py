@@ -269,3 +269,17 @@ def test_a_closed_branch_is_traced_once_and_closes_on_its_start(rom4, U_f):
         plant = FreeplayPlant(rom4, o.U, hinge)
         peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
         assert np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max() < 1e-8
+
+
+def test_a_loop_back_to_its_cycle_at_another_section_crossing_closes_there(rom4, U_f):
+    """From 0.409 U_f (gap 2.12 deg) runs settle on a 1.24 Hz cycle that crosses its section more than once
+    per period; its branch is a loop between folds near 0.403 and 0.415 U_f that comes back to the same cycle
+    at another crossing (another x0). It was traced four laps (eight folds) before coming back to the start's
+    own crossing; it now closes after one lap, on the start's cycle."""
+    (br,) = trace_branches(rom4, GAP, [0.409 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert all(r.startswith("closed loop") for r in br.end_reasons)
+    folds = sorted(b.U / U_f for b in br.bifurcations if b.type == "fold")
+    assert len(folds) == 2 and 0.400 < folds[0] < 0.405 and 0.413 < folds[1] < 0.418
+    first, last = br.orbits[0], br.orbits[-1]
+    assert last.U == pytest.approx(first.U, rel=1e-9) and last.period_s == pytest.approx(first.period_s, rel=1e-9)
+    assert last.rms["beta"] == pytest.approx(first.rms["beta"], rel=1e-7)

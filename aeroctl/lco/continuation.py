@@ -38,10 +38,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aeroctl._validate import check_int, check_positive
-from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
+from aeroctl.freeplay import IB, IBD, FreeplayHinge, FreeplayPlant
 from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, means
 from aeroctl.lco.bifurcations import events_between
-from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
+from aeroctl.lco.shooting import _N_SAMPLES, PeriodicOrbit, ShootingError, _orbit_scale, section_edge
+from aeroctl.lco.signals import poincare_crossings
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["OrbitBranch", "continue_orbit"]
@@ -183,6 +184,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     prob = Problem(model, hinge, start, scale)
     v0 = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
     Jv0 = prob.jacobian_at(v0)
+    homes = _homes(prob, start, v0)
     halves, reasons = {}, {}
     for direction in directions:
         if CLOSED in reasons.values():  # traced whole the other way
@@ -195,7 +197,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
             t0 = -t0
         halves[direction], reasons[direction] = _trace(prob, start, v0, t0, ds, ds_min, ds_max, max_points,
                                                        U_min, U_max, amplitude_max * hinge.half_width, tol,
-                                                       locate)
+                                                       locate, homes)
     lo = halves.get(-1, ([start], [], [0]))
     hi = halves.get(1, ([start], [], [0]))
     n_lo = len(lo[0])
@@ -208,11 +210,40 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
                        corrections=dict(prob.counts))
 
 
-def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta_max, tol, locate):
+def _homes(prob, start, v0):
+    """The start's unknowns (scaled in its units) at each of its crossings of its section in one period, its
+    own ``v0`` first: a closed branch may come back to the same cycle at another of its crossings."""
+    plant = prob.plant(start.U)
+    edge, sgn = section_edge(plant, start.section)
+    T = start.period_s
+    run = plant.simulate(start.x0, T, T / _N_SAMPLES)
+    tau = T / 2 if start.half_period_map else T
+    out = [v0]
+    for tc in poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge):
+        if 1e-6 * T < tc < (1.0 - 1e-6) * T:
+            out.append(prob.pack(plant.transition(start.x0, tc)[0], tau, start.U))
+    return out
+
+
+def _home(prob, homes, v, v_new, away):
+    """Index of the start's crossing (:func:`_homes`) the chord ``v -> v_new`` passes within ``_HOME`` of its
+    length, or None; the start's own crossing only once the branch is ``away`` from it."""
+    chord = v_new - v
+    for k, h in enumerate(homes):
+        if k == 0 and not away:
+            continue
+        to_home = h * prob.s0 / prob.s - v  # (in the current units)
+        lam = float(chord @ to_home) / float(chord @ chord)
+        if 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
+            return k
+    return None
+
+
+def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta_max, tol, locate, homes):
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
-    v_start, away = v.copy(), False  # the start (in its own units), and whether the branch has left it
+    away = False  # whether the branch has left its start
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     prob.pin = True
     rms_ref = dict(start.rms)
@@ -265,15 +296,20 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
                          "cycles half a period later)"
                 break
             d_old = d_new
-        home = v_start * prob.s0 / prob.s  # the start in the current units
-        chord, to_home = v_new - v, home - v
-        lam = float(chord @ to_home) / float(chord @ chord)
-        if away and 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
-            v_new, o_new, it = home, start, 0  # the step passes the start: the loop closes there
-            t_new = (home - v) / np.linalg.norm(home - v)
-            reason = CLOSED
-        away = away or np.linalg.norm((v_new - home) * prob.s / prob.s0) > _AWAY * np.linalg.norm(
-            chord * prob.s / prob.s0)
+        k = _home(prob, homes, v, v_new, away)
+        if k is not None:  # the step passes the start's cycle: the loop closes there
+            home = homes[k] * prob.s0 / prob.s
+            t_home = (home - v) / np.linalg.norm(home - v)
+            if k == 0:
+                v_new, o_new, it, t_new, reason = home, start, 0, t_home, CLOSED
+            else:  # the same cycle from another of its crossings: corrected there (consistent monodromy)
+                try:
+                    v_new, x_end, Phi, it = prob.correct(home, t_home, v, float(t_home @ (home - v)), tol, 8)
+                    o_new, t_new, reason = prob.orbit(v_new, x_end, Phi, it), t_home, CLOSED
+                except (ShootingError, np.linalg.LinAlgError):
+                    pass
+        away = away or np.linalg.norm((v_new - homes[0] * prob.s0 / prob.s) * prob.s / prob.s0) > \
+            _AWAY * np.linalg.norm((v_new - v) * prob.s / prob.s0)
         if locate:
             bif += [replace(b, index=len(orbits) + b.index)
                     for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol,
