@@ -251,20 +251,25 @@ def test_jacobian_at_a_point_off_the_current_sequence(rom4, U_f):
     assert prob.seq[0] == regions
 
 
-def test_a_closed_branch_is_traced_once_and_closes_on_its_start(rom4, U_f):
-    """A gap offset from zero (0.45 .. 4.0 deg, a preload) has an isola of cycles between folds near 0.40 and
-    0.88 U_f. It was traced around and around to max_points (801 points, four laps each way); it now stops
-    where a step passes its start, and the other direction is not traced."""
+def test_an_arc_between_two_grazing_turns_is_traced_once(rom4, U_f):
+    """A gap offset from zero (0.45 .. 4.0 deg, a preload): the branch of the 0.77 U_f cycle runs between two
+    grazings of the section's edge (near 0.407 and 0.884 U_f), where its upward and downward crossings merge
+    and the cycles turn back.
+    In the unknowns it is a closed curve, the arc covered twice (once from each crossing): it was traced
+    round it to max_points (801 points, eight passes each way), then, with loops closed, as that curve (every
+    event twice). It now stops at both turns: one pass, each end at a grazing."""
     hinge = FreeplayHinge(math.radians(0.45), math.radians(4.0))
     (br,) = trace_branches(rom4, hinge, [0.77 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
-    assert all(r.startswith("closed loop") for r in br.end_reasons)
-    first, last = br.orbits[0], br.orbits[-1]
-    assert last.U == first.U and last.period_s == first.period_s
-    assert 0.38 < br.U.min() / U_f < 0.42 and 0.86 < br.U.max() / U_f < 0.90  # both folds on the loop
-    key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]]
-                    for o in br.orbits[:-1]])
+    assert br.end_reasons == ("branch turned back", "branch turned back")
+    for end in (br.orbits[0], br.orbits[-1]):
+        assert np.abs(end.edge_margins).min() < 1e-3 * hinge.half_width  # a grazing orbit
+    assert 0.40 < br.U[0] / U_f < 0.41 and 0.88 < br.U[-1] / U_f < 0.89
+    first = br.orbits[0]
+    key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]] for o in br.orbits])
     gaps = [np.abs(key[i + 1:] - key[i]).max(axis=1).min() for i in range(len(key) - 1)]
-    assert min(gaps) > 1e-6  # no cycle visited twice: one lap
+    assert min(gaps) > 1e-6  # no cycle visited twice
+    events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
+    assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))
     for o in br.orbits[::10]:  # and each point a cycle of the exact plant
         plant = FreeplayPlant(rom4, o.U, hinge)
         peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
@@ -283,3 +288,19 @@ def test_a_loop_back_to_its_cycle_at_another_section_crossing_closes_there(rom4,
     first, last = br.orbits[0], br.orbits[-1]
     assert last.U == pytest.approx(first.U, rel=1e-9) and last.period_s == pytest.approx(first.period_s, rel=1e-9)
     assert last.rms["beta"] == pytest.approx(first.rms["beta"], rel=1e-7)
+
+
+def test_a_branch_turning_back_onto_its_cycles_at_a_grazing_stops_there(rom4, U_f):
+    """Asymmetric gap (-1.287 .. +1.717 deg), branch of the 0.607 U_f cycle: at the grazing of the section's edge near
+    0.4876 U_f its downward and upward crossings merge, and beyond it the corrector found the same cycles again from
+    the other crossing (the unknowns go on, beta_dot at x0 through zero; the cycles go back). It retraced the branch
+    down to 0.396 U_f and up out of the range, every event reported twice; now it stops at the grazing. No cycle is
+    visited twice, and no event is reported twice."""
+    hinge = FreeplayHinge(math.radians(-1.287), math.radians(1.717))
+    (br,) = trace_branches(rom4, hinge, [0.607 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert "branch turned back" in br.end_reasons
+    key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in br.orbits])
+    gaps = [np.abs(key[i + 2:] - key[i]).max(axis=1).min() for i in range(len(key) - 2)]
+    assert min(gaps) > 1e-6
+    events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
+    assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))

@@ -54,6 +54,7 @@ _END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-g
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
 _HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
+_REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
 _AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
 CLOSED = "closed loop: the branch returns to its start (an isola)"
 
@@ -211,15 +212,17 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
 
 
 def _homes(prob, start, v0):
-    """The start's unknowns (scaled in its units) at each of its crossings of its section in one period, its
-    own ``v0`` first: a closed branch may come back to the same cycle at another of its crossings."""
+    """The start's unknowns (scaled in its units) at each of its crossings of its section's edge in one period,
+    up or down, its own ``v0`` first: a closed branch may come back to the same cycle at another of them."""
     plant = prob.plant(start.U)
     edge, sgn = section_edge(plant, start.section)
     T = start.period_s
     run = plant.simulate(start.x0, T, T / _N_SAMPLES)
     tau = T / 2 if start.half_period_map else T
     out = [v0]
-    for tc in poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge):
+    up = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
+    down = poincare_crossings(run.t, -sgn * run.x[IB], -sgn * run.x[IBD], -sgn * edge)  # (the residual does
+    for tc in np.concatenate([up, down]):  # not ask for the direction: see _retraces)
         if 1e-6 * T < tc < (1.0 - 1e-6) * T:
             out.append(prob.pack(plant.transition(start.x0, tc)[0], tau, start.U))
     return out
@@ -239,11 +242,38 @@ def _home(prob, homes, v, v_new, away):
     return None
 
 
+def _key(o: PeriodicOrbit) -> np.ndarray:
+    """What an orbit is, whatever its section crossing: logarithms of airspeed, period and the RMS of h, alpha
+    and beta, and their means over their RMS [-] (relative changes, at any amplitude)."""
+    rms = np.array([o.rms[k] for k in ("h", "alpha", "beta")])
+    mean = np.array([o.mean[k] for k in ("h", "alpha", "beta")])
+    return np.concatenate([np.log([o.U, o.period_s]), np.log(rms), mean / rms])
+
+
+def _retraces(keys, key_new) -> bool:
+    """Whether the step to ``key_new`` turns straight back (by what the orbits are) onto the cycles traced: its
+    chord reverses the one before (cosine below ``_REVERSED``) and ``key_new`` lies within ``_HOME`` of its
+    own length of the polyline through the points traced. Then the branch retraces cycles from another of
+    their crossings of the section's edge (where a turning point of beta touches that edge, its upward and
+    downward crossings merge), with no reversal of the unknowns to show it. A fold turns in airspeed only
+    (the other measures go on)."""
+    if len(keys) < 2:
+        return False
+    K = np.asarray(keys)
+    back, step = K[-1] - K[-2], key_new - K[-1]
+    if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
+        return False
+    a, ab = K[:-1], np.diff(K, axis=0)
+    w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+    return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
+
+
 def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta_max, tol, locate, homes):
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
     away = False  # whether the branch has left its start
+    keys = [_key(start)]  # the points so far, by what they are (:func:`_key`)
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
     prob.pin = True
     rms_ref = dict(start.rms)
@@ -262,7 +292,8 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
                           else "step size fell below ds_min (corrector failed)")
                 break
             continue
-        if v_prev is not None and np.dot(v_new - v, v - v_prev) < 0:  # the secant reversed: retracing
+        if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or _retraces(keys, _key(o_new))):
+            # the secant reversed, or the step runs along points already traced (a turn over a few steps)
             if ds > _END_DS:  # the step overshot where the branch ends: close in on it
                 ds *= 0.5
                 continue
@@ -320,6 +351,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             break
         v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)
+        keys.append(_key(o_new))
         its.append(it)
         v, t = v_new, t_new
         growth = max(o_new.rms[k] / rms_ref[k] for k in rms_ref)
