@@ -304,3 +304,21 @@ def test_a_branch_turning_back_onto_its_cycles_at_a_grazing_stops_there(rom4, U_
     assert min(gaps) > 1e-6
     events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
     assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))
+
+
+def test_a_torus_point_next_to_a_grazing_is_located(rom4, U_f):
+    """Asymmetric gap (-1.503 .. +1.106 deg), branch of the 0.752 U_f cycle: within one step a complex pair
+    outside the circle meets on the real axis, the orbit grazes an edge (0.48614 U_f) and just past it the pair,
+    complex again, enters the circle. Its test functions flip at the collisions, not there, and the point was
+    dropped; the count of multipliers outside the circle, bisected, finds it. Re-shot 5e-6 U_f to either side
+    on the exact plant, two multipliers leave the circle."""
+    hinge = FreeplayHinge(math.radians(-1.503), math.radians(1.106))
+    (br,) = trace_branches(rom4, hinge, [0.752 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    ns = [b for b in br.bifurcations if b.type == "neimark-sacker" and 0.485 < b.U / U_f < 0.487]
+    assert len(ns) == 1 and ns[0].located
+    o, dU = ns[0].orbit, 5e-6 * U_f
+    assert abs(abs(ns[0].multiplier) - 1.0) < 1e-5 and abs(ns[0].multiplier.imag) > 0.05
+    sides = [shoot(FreeplayPlant(rom4, o.U + s * dU, hinge), o.x0, o.period_s, half_period_map=False)
+             for s in (-1, 1)]
+    counts = [int(np.count_nonzero(np.abs(x.map_multipliers) > 1)) for x in sides]
+    assert abs(counts[0] - counts[1]) == 2

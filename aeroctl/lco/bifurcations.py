@@ -33,6 +33,7 @@ _GRAZE = 1e-5  # a located grazing must bring a turning point this close to an e
 _REAL = 1e-9  # |Im mu| below which a multiplier is real
 _ON_CIRCLE = 1e-5  # a located stability change must bring its multiplier this close to the unit circle
 _XTOL = 1e-6  # location tolerance on the arclength, over the bracket [-]
+_XTOL_COUNT = 1e-10  # the same for a bisected count of multipliers outside the circle (square-root steep) [-]
 _PAIR_NEAR = 0.2  # a complex pair within this of the unit circle at both ends of a step crossed it in the step [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
 
@@ -300,7 +301,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         v, x_end, Phi, _ = at(s)
         return _map_jacobian(prob.rhs(v, x_end), Phi, prob.half)
 
-    def located(g, typ, mult=None, lo=0.0, known=None, first=None, slope=None, detected=True):
+    def located(g, typ, mult=None, lo=0.0, known=None, first=None, slope=None, detected=True, xtol=_XTOL, its=24):
         if known is None:
             known = [(s_e, g(s_e)) for s_e in (lo, s_b)]  # the ends: known orbits, no correction
             if np.sign(known[0][1]) == np.sign(known[1][1]):
@@ -311,7 +312,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
                         g_prev not in (known[0][1], known[1][1]):
                     known.insert(0, (s_prev, g_prev))
         try:
-            s = _root(g, lo, s_b, _XTOL * abs(s_b - lo), known, first, slope)
+            s = _root(g, lo, s_b, xtol * abs(s_b - lo), known, first, slope, its)
             v, x_end, Phi, it = at(s)
         except (RuntimeError, ShootingError, np.linalg.LinAlgError):  # not located: reported as detected
             if detected:
@@ -350,6 +351,21 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             if k < 2:  # or, for +-1, a root the corrected points did not reach (det(M -+ I) did change sign)
                 out.append(BifurcationPoint(type=typ, orbit=b, multiplier=_critical(b, (1.0, -1.0)[k]), index=0,
                                             located=False))
+    n_a, n_b = (int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0)) for o in (a, b))
+    if abs(n_b - n_a) >= 2 and cb[1] - ca[1] == n_b - n_a and not any(e.type == "neimark-sacker" for e in out):
+        # a complex pair went through the circle, but no test located it (near a grazing the multipliers move
+        # as the square root of the distance, and collide on the real axis on the way): bisect the count
+        # outside the circle, which changes only there (to 1e-10 of the step: steep); kept if the pair is
+        # then on the circle, else reported at b
+        located(lambda s: float(np.count_nonzero(np.abs(multipliers(s)) > 1.0)) - 0.5 * (n_a + n_b),
+                "neimark-sacker", lambda o: _critical(o, None), xtol=_XTOL_COUNT, its=48)
+        m = out[-1].multiplier if out and out[-1].type == "neimark-sacker" else None
+        if m is not None and out[-1].located and not (abs(abs(m) - 1.0) <= _ON_CIRCLE and abs(m.imag) > _REAL):
+            out.pop()
+            m = None
+        if m is None:
+            out.append(BifurcationPoint(type="neimark-sacker", orbit=b, multiplier=_critical(b, None), index=0,
+                                        located=False))
     if a.n_switches != b.n_switches:
 
         def h(s):  # the turning point nearest to an edge, signed: > 0 where the motion crosses that edge
