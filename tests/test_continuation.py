@@ -251,26 +251,42 @@ def test_jacobian_at_a_point_off_the_current_sequence(rom4, U_f):
     assert prob.seq[0] == regions
 
 
-def test_an_arc_between_two_grazing_turns_is_traced_once(rom4, U_f):
-    """A gap offset from zero (0.45 .. 4.0 deg, a preload): the branch of the 0.77 U_f cycle runs between two
-    grazings of the section's edge (near 0.407 and 0.884 U_f), where its upward and downward crossings merge
-    and the cycles turn back.
-    In the unknowns it is a closed curve, the arc covered twice (once from each crossing): it was traced
-    round it to max_points (801 points, eight passes each way), then, with loops closed, as that curve (every
-    event twice). It now stops at both turns: one pass, each end at a grazing."""
+def _reach(model, hinge, o):
+    """Largest and smallest beta over one period of the orbit, on the exact plant [rad]."""
+    beta = FreeplayPlant(model, o.U, hinge).simulate(o.x0, o.period_s, o.period_s / 2000).x[2]
+    return beta.max(), beta.min()
+
+
+def test_a_preloaded_gap_s_loop_is_traced_once_across_a_change_of_section(rom4, U_f):
+    """A gap offset from zero (0.45 .. 4.0 deg, a preload): the branch of the 0.77 U_f cycle (two contacts per
+    period) is a closed loop. Its two-contact sheet meets a one-contact sheet (the lower stop only) at two
+    grazings of the upper edge, near 0.407 and 0.884 U_f. On the upper edge's section the continuation could
+    not pass them: it ran round the arc to max_points (801 points), then stopped at the grazings. It now goes
+    on along the lower edge's section and closes the loop on the start's cycle: one lap, no cycle or event
+    twice, every tenth point a cycle of the exact plant; past the change the orbits no longer reach beyond the
+    upper edge on the one-contact sheet."""
     hinge = FreeplayHinge(math.radians(0.45), math.radians(4.0))
     (br,) = trace_branches(rom4, hinge, [0.77 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
-    assert br.end_reasons == ("branch turned back", "branch turned back")
-    for end in (br.orbits[0], br.orbits[-1]):
-        assert np.abs(end.edge_margins).min() < 1e-3 * hinge.half_width  # a grazing orbit
-    assert 0.40 < br.U[0] / U_f < 0.41 and 0.88 < br.U[-1] / U_f < 0.89
-    first = br.orbits[0]
-    key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]] for o in br.orbits])
+    assert all(r.startswith("closed loop") for r in br.end_reasons)
+    first, last = br.orbits[0], br.orbits[-1]
+    for k in ("h", "alpha", "beta"):
+        assert last.rms[k] == pytest.approx(first.rms[k], rel=1e-7)
+    assert last.U == pytest.approx(first.U, rel=1e-9) and last.period_s == pytest.approx(first.period_s, rel=1e-9)
+    sections = {o.section for o in br.orbits}
+    assert sections == {"upper", "lower"}
+    assert 0.39 < br.U.min() / U_f < 0.41 and 0.87 < br.U.max() / U_f < 0.90
+    one_contact = [o for o in br.orbits if o.n_switches == 2 and o.section == "lower"]
+    assert len(one_contact) > 20
+    for o in one_contact[::5]:
+        top, bottom = _reach(rom4, hinge, o)
+        assert top < hinge.delta_hi < bottom + 10 * hinge.half_width and bottom < hinge.delta_lo
+    key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]]
+                    for o in br.orbits[:-1]])
     gaps = [np.abs(key[i + 1:] - key[i]).max(axis=1).min() for i in range(len(key) - 1)]
-    assert min(gaps) > 1e-6  # no cycle visited twice
+    assert min(gaps) > 1e-6  # one lap
     events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
     assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))
-    for o in br.orbits[::10]:  # and each point a cycle of the exact plant
+    for o in br.orbits[::10]:
         plant = FreeplayPlant(rom4, o.U, hinge)
         peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
         assert np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max() < 1e-8
@@ -290,15 +306,21 @@ def test_a_loop_back_to_its_cycle_at_another_section_crossing_closes_there(rom4,
     assert last.rms["beta"] == pytest.approx(first.rms["beta"], rel=1e-7)
 
 
-def test_a_branch_turning_back_onto_its_cycles_at_a_grazing_stops_there(rom4, U_f):
-    """Asymmetric gap (-1.287 .. +1.717 deg), branch of the 0.607 U_f cycle: at the grazing of the section's edge near
-    0.4876 U_f its downward and upward crossings merge, and beyond it the corrector found the same cycles again from
-    the other crossing (the unknowns go on, beta_dot at x0 through zero; the cycles go back). It retraced the branch
-    down to 0.396 U_f and up out of the range, every event reported twice; now it stops at the grazing. No cycle is
-    visited twice, and no event is reported twice."""
+def test_a_branch_leaving_its_section_goes_on_along_the_other_edge(rom4, U_f):
+    """Asymmetric gap (-1.287 .. +1.717 deg), branch of the 0.607 U_f cycle, shot on the upper edge: near
+    0.4876 U_f a turning point of beta reaches that edge, its up and down crossings merge, and beyond it the
+    orbit no longer reaches the upper stop. The corrector then found the same cycles again from the other
+    crossing (the unknowns go on, the cycles go back) and retraced the branch, every event twice; it then
+    stopped there. It now goes on along the lower edge's section, on the one-contact sheet up to its end point
+    near 0.513 U_f (the orbit touching the lower stop only tangentially): no cycle or event twice, and the
+    orbits past the change stay below the upper edge (exact plant)."""
     hinge = FreeplayHinge(math.radians(-1.287), math.radians(1.717))
     (br,) = trace_branches(rom4, hinge, [0.607 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
-    assert "branch turned back" in br.end_reasons
+    assert br.end_reasons[0].startswith("end point") and not any("turned back" in r for r in br.end_reasons)
+    lower = [o for o in br.orbits if o.section == "lower"]  # the one-contact sheet, up to its end point
+    assert len(lower) > 10 and all(0.487 < o.U / U_f < 0.52 for o in lower)
+    for o in lower[5::10]:
+        assert _reach(rom4, hinge, o)[0] < hinge.delta_hi
     key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in br.orbits])
     gaps = [np.abs(key[i + 2:] - key[i]).max(axis=1).min() for i in range(len(key) - 2)]
     assert min(gaps) > 1e-6

@@ -237,10 +237,11 @@ def test_a_brief_excursion_between_two_samples_is_not_lost(rom4, U_f):
     """Asymmetric gap (-0.61, +1.041 deg): near a grazing of the period-doubled branch born at 0.4702 U_f the
     flap crossed an edge for less than one sample interval; the region check saw only the samples, the
     switching sequence kept its old crossings, and seven points were not cycles of the exact plant (closure
-    6e-5 of the peaks). Every point of both branches closes on the exact plant."""
+    6e-5 of the peaks). Every point of every branch closes on the exact plant."""
     hinge = FreeplayHinge(math.radians(-0.61), math.radians(1.041))
     found = trace_branches(rom4, hinge, [0.496 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0, switch=1)
-    assert len(found.branches) == 2
+    assert len(found.branches) >= 2 and any(w["type"] == "period-doubling" and w["status"] == "ok"
+                                            for w in found.switched)
     for br in found.branches:
         for o in br.orbits:
             plant = FreeplayPlant(rom4, o.U, hinge)

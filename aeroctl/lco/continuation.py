@@ -38,11 +38,21 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aeroctl._validate import check_int, check_positive
-from aeroctl.freeplay import IB, IBD, FreeplayHinge, FreeplayPlant
+from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
 from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, means
+from aeroctl.lco._turns import (
+    _AWAY,
+    _END_NEAR,
+    _home,
+    _homes,
+    _key,
+    _onward,
+    _oriented,
+    _other_section,
+    _retraces,
+)
 from aeroctl.lco.bifurcations import events_between
-from aeroctl.lco.shooting import _N_SAMPLES, PeriodicOrbit, ShootingError, _orbit_scale, section_edge
-from aeroctl.lco.signals import poincare_crossings
+from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
 from aeroctl.model import AeroelasticModel
 
 __all__ = ["OrbitBranch", "continue_orbit"]
@@ -50,13 +60,11 @@ __all__ = ["OrbitBranch", "continue_orbit"]
 _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by less than this [half-gaps]
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
 _END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
-_END_NEAR = 0.05  # a reversal this close to the edges is that end point [half-gaps]
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
-_HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
-_REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
-_AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
 CLOSED = "closed loop: the branch returns to its start (an isola)"
+TURNED = "branch turned back"
+_HANDOVERS = 4  # most changes of section per direction (the orbit leaving the edge it is shot on)
 
 
 @dataclass(frozen=True)
@@ -186,19 +194,31 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     v0 = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
     Jv0 = prob.jacobian_at(v0)
     homes = _homes(prob, start, v0)
-    halves, reasons = {}, {}
+    halves, reasons, counts = {}, {}, dict(prob.counts)
+    options = (ds, ds_min, ds_max, U_min, U_max, amplitude_max * hinge.half_width, tol, locate)
     for direction in directions:
         if CLOSED in reasons.values():  # traced whole the other way
             reasons[direction] = CLOSED
             continue
-        e = np.zeros(prob.n + 1)
-        e[-1] = direction
-        t0 = prob.tangent(Jv0, e)
-        if t0[-1] * direction < 0:
-            t0 = -t0
-        halves[direction], reasons[direction] = _trace(prob, start, v0, t0, ds, ds_min, ds_max, max_points,
-                                                       U_min, U_max, amplitude_max * hinge.half_width, tol,
-                                                       locate, homes)
+        half, reason = _trace(prob, start, v0, _oriented(prob, Jv0, direction), max_points, homes, *options)
+        counts = {k: prob.counts[k] for k in counts}
+        for _ in range(_HANDOVERS):  # the orbit left its section: on along the other edge
+            other = _other_section(prob, half[0]) if reason == TURNED else None
+            if other is None:
+                break
+            p2 = Problem(model, hinge, other, _orbit_scale(prob.plant(other.U), other.x0, other.period_s))
+            v2 = p2.pack(other.x0, other.period_s / 2 if other.half_period_map else other.period_s, other.U)
+            try:
+                t2 = _onward(p2, v2, half[0], ds, tol)
+            except (ShootingError, np.linalg.LinAlgError):
+                break
+            more, reason = _trace(p2, other, v2, t2, max_points - len(half[0]) + 1,
+                                  _homes(p2, other, v2) + _homes(p2, start), *options)
+            counts = {k: counts[k] + p2.counts[k] for k in counts}
+            n = len(half[0]) - 1  # more[0] is the same cycle as half's last orbit, on the other section
+            half = (half[0] + more[0][1:], half[1] + [replace(b, index=b.index + n) for b in more[1]],
+                    half[2] + more[2][1:])
+        halves[direction], reasons[direction] = half, reason
     lo = halves.get(-1, ([start], [], [0]))
     hi = halves.get(1, ([start], [], [0]))
     n_lo = len(lo[0])
@@ -208,67 +228,10 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     its = np.array(lo[2][::-1] + hi[2][1:], dtype=int)
     return OrbitBranch(hinge=hinge, orbits=orbits, bifurcations=bif, iterations=its,
                        end_reasons=(reasons.get(-1, "start"), reasons.get(1, "start")), start_index=n_lo - 1,
-                       corrections=dict(prob.counts))
+                       corrections=counts)
 
 
-def _homes(prob, start, v0):
-    """The start's unknowns (scaled in its units) at each of its crossings of its section's edge in one period,
-    up or down, its own ``v0`` first: a closed branch may come back to the same cycle at another of them."""
-    plant = prob.plant(start.U)
-    edge, sgn = section_edge(plant, start.section)
-    T = start.period_s
-    run = plant.simulate(start.x0, T, T / _N_SAMPLES)
-    tau = T / 2 if start.half_period_map else T
-    out = [v0]
-    up = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
-    down = poincare_crossings(run.t, -sgn * run.x[IB], -sgn * run.x[IBD], -sgn * edge)  # (the residual does
-    for tc in np.concatenate([up, down]):  # not ask for the direction: see _retraces)
-        if 1e-6 * T < tc < (1.0 - 1e-6) * T:
-            out.append(prob.pack(plant.transition(start.x0, tc)[0], tau, start.U))
-    return out
-
-
-def _home(prob, homes, v, v_new, away):
-    """Index of the start's crossing (:func:`_homes`) the chord ``v -> v_new`` passes within ``_HOME`` of its
-    length, or None; the start's own crossing only once the branch is ``away`` from it."""
-    chord = v_new - v
-    for k, h in enumerate(homes):
-        if k == 0 and not away:
-            continue
-        to_home = h * prob.s0 / prob.s - v  # (in the current units)
-        lam = float(chord @ to_home) / float(chord @ chord)
-        if 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
-            return k
-    return None
-
-
-def _key(o: PeriodicOrbit) -> np.ndarray:
-    """What an orbit is, whatever its section crossing: logarithms of airspeed, period and the RMS of h, alpha
-    and beta, and their means over their RMS [-] (relative changes, at any amplitude)."""
-    rms = np.array([o.rms[k] for k in ("h", "alpha", "beta")])
-    mean = np.array([o.mean[k] for k in ("h", "alpha", "beta")])
-    return np.concatenate([np.log([o.U, o.period_s]), np.log(rms), mean / rms])
-
-
-def _retraces(keys, key_new) -> bool:
-    """Whether the step to ``key_new`` turns straight back (by what the orbits are) onto the cycles traced: its
-    chord reverses the one before (cosine below ``_REVERSED``) and ``key_new`` lies within ``_HOME`` of its
-    own length of the polyline through the points traced. Then the branch retraces cycles from another of
-    their crossings of the section's edge (where a turning point of beta touches that edge, its upward and
-    downward crossings merge), with no reversal of the unknowns to show it. A fold turns in airspeed only
-    (the other measures go on)."""
-    if len(keys) < 2:
-        return False
-    K = np.asarray(keys)
-    back, step = K[-1] - K[-2], key_new - K[-1]
-    if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
-        return False
-    a, ab = K[:-1], np.diff(K, axis=0)
-    w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
-    return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
-
-
-def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta_max, tol, locate, homes):
+def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_max, beta_max, tol, locate):
     """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
@@ -303,7 +266,7 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
             prob.pin = True
             end = orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
             reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
-                      if end else "branch turned back")
+                      if end else TURNED)
             break
         prob.pin = True
         m_new, m_old = means(o_new), means(orbits[-1])
@@ -346,8 +309,8 @@ def _trace(prob, start, v, t, ds, ds_min, ds_max, max_points, U_min, U_max, beta
                     for b in events_between(prob, orbits[-1], o_new, v, v_new, v_prev, t, t_new, tol,
                                                   orbits[-2] if len(orbits) > 1 else None)]
         if reason == CLOSED:
-            orbits.append(start)
-            its.append(0)
+            orbits.append(o_new)  # (the start itself, or its cycle from another crossing)
+            its.append(it)
             break
         v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)

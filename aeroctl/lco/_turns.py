@@ -1,0 +1,141 @@
+"""Where a branch closes on itself, turns back onto its own cycles, or leaves its section.
+
+Helpers of :mod:`aeroctl.lco.continuation` (see ``designs/lco.md``, *Ends*):
+
+- a **closed loop** is recognised where a step passes the start's cycle, at
+  any of its crossings of the section's edge (:func:`_homes`, :func:`_home`);
+- a step that **turns straight back** onto the cycles traced, by what the
+  orbits are (:func:`_key`) rather than by their unknowns, is a reversed
+  secant (:func:`_retraces`): where a turning point of beta reaches the
+  section's edge, its up and down crossings merge and the unknowns run on
+  while the cycles go back;
+- there the orbit is **handed to the other edge's section**
+  (:func:`_other_section`) and followed on the way that does not go back
+  (:func:`_onward`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aeroctl.freeplay import IB, IBD
+from aeroctl.lco.shooting import _N_SAMPLES, PeriodicOrbit, ShootingError, section_edge, shoot
+from aeroctl.lco.signals import poincare_crossings
+
+_END_NEAR = 0.05  # a reversal this close to the edges is the branch's end point, or (a turning point this close
+# to the section's edge) the orbit leaving its section [half-gaps]
+_HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
+_REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
+_AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
+
+
+def _key(o: PeriodicOrbit) -> np.ndarray:
+    """What an orbit is, whatever its section crossing: logarithms of airspeed, period and the RMS of h, alpha
+    and beta, and their means over their RMS [-] (relative changes, at any amplitude)."""
+    rms = np.array([o.rms[k] for k in ("h", "alpha", "beta")])
+    mean = np.array([o.mean[k] for k in ("h", "alpha", "beta")])
+    return np.concatenate([np.log([o.U, o.period_s]), np.log(rms), mean / rms])
+
+
+def _retraces(keys, key_new) -> bool:
+    """Whether the step to ``key_new`` turns straight back (by what the orbits are) onto the cycles traced: its
+    chord reverses the one before (cosine below ``_REVERSED``) and ``key_new`` lies within ``_HOME`` of its
+    own length of the polyline through the points traced. Then the branch retraces cycles from another of
+    their crossings of the section's edge (where a turning point of beta touches that edge, its upward and
+    downward crossings merge), with no reversal of the unknowns to show it. A fold turns in airspeed only
+    (the other measures go on)."""
+    if len(keys) < 2:
+        return False
+    K = np.asarray(keys)
+    back, step = K[-1] - K[-2], key_new - K[-1]
+    if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
+        return False
+    a, ab = K[:-1], np.diff(K, axis=0)
+    w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+    return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
+
+
+def _oriented(prob, Jv, direction):
+    """Unit tangent at a point of scaled Jacobian ``Jv``, the airspeed going the way of ``direction`` (+1/-1)."""
+    e = np.zeros(prob.n + 1)
+    e[-1] = direction
+    t = prob.tangent(Jv, e)
+    return -t if t[-1] * direction < 0 else t
+
+
+def _onward(prob, v, orbits, ds, tol):
+    """The tangent at ``v`` (the last of ``orbits`` on another section) that goes on from ``orbits`` rather
+    than back over them: of the two ways, the one whose first step (``ds``, corrected) turns least from the
+    last step of ``orbits``, by what the orbits are (:func:`_key`). At such a grazing both sheets may lie on
+    one side in airspeed, so the airspeed's way does not tell."""
+    Jv, last = prob.jacobian_at(v), _key(orbits[-1]) - _key(orbits[-2])
+    best, t_best = -np.inf, None
+    for way in (1, -1):
+        t = _oriented(prob, Jv, way)
+        try:
+            w, x_end, Phi, it = prob.correct(v + ds * t, t, v, ds, tol, 8)
+        except (ShootingError, np.linalg.LinAlgError):
+            continue
+        step = _key(prob.orbit(w, x_end, Phi, it)) - _key(orbits[-1])
+        c = float(step @ last) / (np.linalg.norm(step) * np.linalg.norm(last))
+        if c > best:
+            best, t_best = c, t
+    if t_best is None:
+        raise ShootingError("no step from the orbit on the other section")
+    return t_best
+
+
+def _other_section(prob, orbits):
+    """The last orbit of a trace that turned back, on the section of the other gap edge, where the turn is the
+    orbit grazing its own section's edge (a turning point of beta on it, within ``_END_NEAR``: beyond it the
+    orbit no longer crosses that edge) and it crosses the other edge; else None."""
+    o = orbits[-1]
+    if len(orbits) < 2:
+        return None
+    plant = prob.plant(o.U)
+    run = plant.simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES)
+    edge, sgn = section_edge(plant, o.section)
+    if not abs((sgn * run.x[IB]).max() - sgn * edge) < _END_NEAR * prob.hinge.half_width:  # (beyond the edge)
+        return None
+    other = "lower" if o.section == "upper" else "upper"
+    edge, sgn = section_edge(plant, other)
+    cross = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
+    if not cross.size:
+        return None
+    try:
+        return shoot(plant, plant.transition(o.x0, cross[0])[0], o.period_s, section=other,
+                     half_period_map=o.half_period_map)
+    except ShootingError:
+        return None
+
+
+def _homes(prob, orbit, v0=None):
+    """``orbit``'s unknowns (scaled in ``prob``'s units) at each of its crossings of ``prob``'s section edge in
+    one period, up or down, its own ``v0`` first where given: a closed branch may come back to the same cycle
+    at another of them, or, after a change of section, on the other edge."""
+    plant = prob.plant(orbit.U)
+    edge, sgn = section_edge(plant, prob.section)
+    T = orbit.period_s
+    run = plant.simulate(orbit.x0, T, T / _N_SAMPLES)
+    tau = T / 2 if prob.half else T
+    out = [] if v0 is None else [v0]
+    up = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
+    down = poincare_crossings(run.t, -sgn * run.x[IB], -sgn * run.x[IBD], -sgn * edge)  # (the residual does
+    for tc in np.concatenate([up, down]):  # not ask for the direction: see _retraces)
+        if v0 is None or 1e-6 * T < tc < (1.0 - 1e-6) * T:
+            out.append(prob.pack(plant.transition(orbit.x0, tc)[0], tau, orbit.U))
+    return out
+
+
+def _home(prob, homes, v, v_new, away):
+    """Index of the start's crossing (:func:`_homes`) the chord ``v -> v_new`` passes within ``_HOME`` of its
+    length, or None; the start's own crossing only once the branch is ``away`` from it."""
+    chord = v_new - v
+    for k, h in enumerate(homes):
+        if k == 0 and not away:
+            continue
+        to_home = h * prob.s0 / prob.s - v  # (in the current units)
+        lam = float(chord @ to_home) / float(chord @ chord)
+        if 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
+            return k
+    return None
