@@ -393,13 +393,22 @@ class SegmentFlow:
                     raise SequenceError("the flow leaves a segment's region: the switching sequence has changed")
             y = self._region_flow(U, r, t1 - t0, y)[0] if t1 <= t[-1] else y
             t0, k = t1, max(k, k_end)
-        i, _, b = turning_points(t, Y[:, IB], Y[:, IBD], Y[:, rows])  # an excursion between two samples
-        keep = region[i] == region[i + 1]
-        r, b = region[i][keep], b[keep]
-        if np.any((r != 2) & (b > np.where(r == 1, hi, self.hinge.delta_lo + self._tol))) or \
-                np.any((r != 0) & (b < np.where(r == 1, lo, self.hinge.delta_hi - self._tol))):
-            raise SequenceError("a turning point between two samples leaves its segment's region")
+        self._check_turns(t, Y[:, IB], Y[:, IBD], Y[:, rows], region, dt)
         return t, Y[:, :rows].T, Y[:, rows]
+
+    def _check_turns(self, t, b, rate, acc, region, dt):
+        """SequenceError where a turning point of beta between two samples of one segment leaves its region (an
+        excursion shorter than a sample interval); only turns within ``dt`` x rate of an edge are interpolated."""
+        i = np.flatnonzero((np.sign(rate[:-1]) != np.sign(rate[1:])) & (region[:-1] == region[1:]))
+        r, reach = region[i], dt * np.maximum(np.abs(rate[i]), np.abs(rate[i + 1]))
+        top = np.where(r == 1, self.hinge.delta_hi + self._tol, self.hinge.delta_lo + self._tol)  # r != 2
+        bottom = np.where(r == 1, self.hinge.delta_lo - self._tol, self.hinge.delta_hi - self._tol)  # r != 0
+        near = ((r != 2) & (np.maximum(b[i], b[i + 1]) + reach > top)) | \
+            ((r != 0) & (np.minimum(b[i], b[i + 1]) - reach < bottom))
+        i, r, top, bottom = i[near], r[near], top[near], bottom[near]
+        beta_turn = turning_points(t, b, rate, acc, i)[2] if i.size else i
+        if np.any((r != 2) & (beta_turn > top)) or np.any((r != 0) & (beta_turn < bottom)):
+            raise SequenceError("a turning point between two samples leaves its segment's region")
 
     def _sample_rows(self, U, r, rows):
         """``[V[:rows], V[beta_dot] lam]^T`` (n, rows+1) of region ``r``'s modal form: states and beta_ddot."""

@@ -130,7 +130,7 @@ def cycle_rms(t, value, rate, t_a: float, t_b: float) -> tuple[float, float]:
     return math.sqrt(max(integral(vv * vv, 2 * vv * dd) / span, 0.0)), mean
 
 
-def turning_points(t, beta, rate, acc):
+def turning_points(t, beta, rate, acc, i=None):
     """``(i, sign, beta_turn)``: the turning points of sampled ``beta``, each between samples ``i`` and ``i + 1``
     (``sign`` -1 at a maximum, +1 at a minimum), its value from the cubic Hermite interpolant of ``beta`` at
     the root of the one of ``beta_dot`` (exact slopes ``beta_dot`` and ``beta_ddot``: O(dt^4)).
@@ -141,10 +141,13 @@ def turning_points(t, beta, rate, acc):
         Increasing sample times [s].
     beta, rate, acc : ndarray (k,)
         ``beta`` [rad], ``beta_dot`` [rad/s] and ``beta_ddot`` [rad/s^2] there.
+    i : ndarray of int, optional
+        Only these intervals (each holding a sign change of ``beta_dot``); default all, maxima first.
     """
-    down, up = ((rate[:-1] > 0) & (rate[1:] <= 0)), ((rate[:-1] < 0) & (rate[1:] >= 0))
-    i = np.concatenate([np.flatnonzero(down), np.flatnonzero(up)])  # maxima of beta, then minima
-    sgn = np.where(down[i], -1.0, 1.0)  # beta_dot (times sgn) rises through zero in each interval
+    if i is None:
+        down, up = ((rate[:-1] > 0) & (rate[1:] <= 0)), ((rate[:-1] < 0) & (rate[1:] >= 0))
+        i = np.concatenate([np.flatnonzero(down), np.flatnonzero(up)])  # maxima of beta, then minima
+    sgn = np.where(rate[i] > 0, -1.0, 1.0)  # beta_dot (times sgn) rises through zero in each interval
     h = t[i + 1] - t[i]
     s = _hermite_fraction(sgn * rate[i], sgn * acc[i] * h, sgn * rate[i + 1], sgn * acc[i + 1] * h)
     b_turn = ((2 * s - 3) * s * s + 1) * beta[i] + ((s - 2) * s + 1) * s * h * rate[i] + \
