@@ -344,3 +344,20 @@ def test_a_torus_point_next_to_a_grazing_is_located(rom4, U_f):
              for s in (-1, 1)]
     counts = [int(np.count_nonzero(np.abs(x.map_multipliers) > 1)) for x in sides]
     assert abs(counts[0] - counts[1]) == 2
+
+
+def test_an_asymmetric_gap_s_branch_ends_on_the_linear_oscillation_it_is_born_from(rom4, U_f):
+    """Asymmetric gap (-1.700 .. +0.541 deg), branch of the 0.734 U_f cycle, down to the orbit that touches the
+    upper stop only tangentially. The end-point test asked every turning point to lie near an edge (true on a
+    symmetric gap), but here the far turning point lies inside the gap, so the end was reported as "branch
+    turned back". The end orbit is the free-flap linear plant's neutral oscillation: that plant has an
+    eigenvalue there on the imaginary axis at the orbit's frequency."""
+    hinge = FreeplayHinge(math.radians(-1.7), math.radians(0.541))
+    (br,) = trace_branches(rom4, hinge, [0.734 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert br.end_reasons[0].startswith("end point")
+    end = br.orbits[0]
+    top, bottom = _reach(rom4, hinge, end)
+    assert abs(top - hinge.delta_hi) < 1e-3 * hinge.half_width and bottom > hinge.delta_lo  # one stop, touched
+    lam = np.linalg.eigvals(rom4.with_(flap_stiffness=0.0).state_matrices(end.U)[0])
+    k = np.argmin(np.abs(lam.imag - 2 * np.pi * end.frequency_hz))
+    assert abs(lam[k].imag / (2 * np.pi * end.frequency_hz) - 1) < 1e-4 and abs(lam[k].real) < 1e-4 * lam[k].imag

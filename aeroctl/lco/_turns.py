@@ -139,3 +139,15 @@ def _home(prob, homes, v, v_new, away):
         if 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
             return k
     return None
+
+
+def _only_touches(prob, o: PeriodicOrbit) -> bool:
+    """Whether the orbit enters no stop by more than ``_END_NEAR`` of the half gap: the end point of a branch
+    born from the linear oscillation inside the gap. All its turning points lie near the edges on a symmetric
+    gap (``edge_margins``); on an asymmetric one the far turning point lies inside the gap, so the depths are
+    taken from one period on the exact plant."""
+    near = _END_NEAR * prob.hinge.half_width
+    if o.edge_margins.max() < near:
+        return True
+    beta = prob.plant(o.U).simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES).x[IB]
+    return max(beta.max() - prob.hinge.delta_hi, prob.hinge.delta_lo - beta.min()) < near

@@ -46,6 +46,7 @@ from aeroctl.lco._turns import (
     _home,
     _homes,
     _key,
+    _only_touches,
     _onward,
     _oriented,
     _other_section,
@@ -64,6 +65,7 @@ _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass thr
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
 CLOSED = "closed loop: the branch returns to its start (an isola)"
 TURNED = "branch turned back"
+ENDPOINT = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
 _HANDOVERS = 4  # most changes of section per direction (the orbit leaving the edge it is shot on)
 
 
@@ -250,9 +252,8 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         except (ShootingError, np.linalg.LinAlgError):
             ds *= 0.5
             if ds < ds_min:
-                reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
-                          if orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
-                          else "step size fell below ds_min (corrector failed)")
+                reason = ENDPOINT if _only_touches(prob, orbits[-1]) else \
+                    "step size fell below ds_min (corrector failed)"
                 break
             continue
         if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or _retraces(keys, _key(o_new))):
@@ -264,9 +265,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 prob.pin = False  # the shortest step once more with the airspeed free before giving up
                 continue
             prob.pin = True
-            end = orbits[-1].edge_margins.max() < _END_NEAR * prob.hinge.half_width
-            reason = ("end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
-                      if end else TURNED)
+            reason = ENDPOINT if _only_touches(prob, orbits[-1]) else TURNED
             break
         prob.pin = True
         m_new, m_old = means(o_new), means(orbits[-1])
@@ -329,7 +328,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             reason = "amplitude bound reached (divergent flutter)"
             break
         if o_new.edge_margins.max() < _END_MARGIN * prob.hinge.half_width:
-            reason = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
+            reason = ENDPOINT
             break
     near = _END_NEAR * prob.hinge.half_width  # a "fold" that barely reaches the stops is the grazing end point,
     bif = [replace(b, type="grazing") if b.type == "fold" and b.orbit.edge_margins.max() < near else b for b in bif]
