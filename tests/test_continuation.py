@@ -361,3 +361,16 @@ def test_an_asymmetric_gap_s_branch_ends_on_the_linear_oscillation_it_is_born_fr
     lam = np.linalg.eigvals(rom4.with_(flap_stiffness=0.0).state_matrices(end.U)[0])
     k = np.argmin(np.abs(lam.imag - 2 * np.pi * end.frequency_hz))
     assert abs(lam[k].imag / (2 * np.pi * end.frequency_hz) - 1) < 1e-4 and abs(lam[k].real) < 1e-4 * lam[k].imag
+
+
+def test_a_cycle_with_two_crossings_close_together_is_not_a_closed_loop_at_once(rom4, U_f):
+    """The asymmetric cycle at 0.438 U_f crosses the upper edge twice within a brief excursion; its two
+    crossings lie close together, the first step passed the second, and the branch was reported as a closed
+    loop of two points. Closing needs the branch to have left its start: from 0.438 U_f it is the same branch
+    as from 0.40 U_f, from one symmetry-breaking point to the other, with the same bifurcations."""
+    a, b = (trace_branches(rom4, GAP, [r * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches[0]
+            for r in (0.438, 0.40))
+    assert all(r.startswith("reaches the symmetric branch") for r in a.end_reasons)
+    ev_a, ev_b = (sorted((x.type, x.U / U_f) for x in br.bifurcations) for br in (a, b))
+    assert [t for t, _ in ev_a] == [t for t, _ in ev_b]
+    assert np.allclose([u for _, u in ev_a], [u for _, u in ev_b], atol=1e-6)

@@ -129,11 +129,12 @@ def _homes(prob, orbit, v0=None):
 
 def _home(prob, homes, v, v_new, away):
     """Index of the start's crossing (:func:`_homes`) the chord ``v -> v_new`` passes within ``_HOME`` of its
-    length, or None; the start's own crossing only once the branch is ``away`` from it."""
+    length, or None; only once the branch is ``away`` from the start (two crossings of a cycle with a brief
+    excursion across the edge lie close together: the first step passes both)."""
+    if not away:
+        return None
     chord = v_new - v
     for k, h in enumerate(homes):
-        if k == 0 and not away:
-            continue
         to_home = h * prob.s0 / prob.s - v  # (in the current units)
         lam = float(chord @ to_home) / float(chord @ chord)
         if 0.0 <= lam <= 1.0 and np.linalg.norm(to_home - lam * chord) < _HOME * np.linalg.norm(chord):
