@@ -374,3 +374,20 @@ def test_a_cycle_with_two_crossings_close_together_is_not_a_closed_loop_at_once(
     ev_a, ev_b = (sorted((x.type, x.U / U_f) for x in br.bifurcations) for br in (a, b))
     assert [t for t, _ in ev_a] == [t for t, _ in ev_b]
     assert np.allclose([u for _, u in ev_a], [u for _, u in ev_b], atol=1e-6)
+
+
+def test_a_branch_back_at_its_start_against_the_way_it_left_is_not_a_loop(rom4, U_f):
+    """Asymmetric gap (-0.607 .. +2.312 deg), branch of the cycle a 20 s run settles on at 8.05836 m/s (0.333
+    U_f): at a grazing of its section's edge (0.2051 U_f) the turn was not caught (its reversal lies off the
+    points traced by more than the test allows), the branch came back over its cycles to the start and was
+    reported as a closed loop of 108 points. A loop arrives at its start the way it left; this one arrived
+    against it, so the trace is cut at its sharpest turn, handed to the other edge, and goes on: no cycle
+    visited twice, no closed loop. (Nearby seeds stall: the motion there is not periodic.)"""
+    hinge = FreeplayHinge(math.radians(-0.607), math.radians(2.312))
+    (br,) = trace_branches(rom4, hinge, [8.0583575], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert not any(r.startswith("closed loop") for r in br.end_reasons)
+    assert {o.section for o in br.orbits} == {"upper", "lower"}
+    key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in br.orbits])
+    assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10))
+    events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
+    assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))

@@ -152,3 +152,10 @@ def _only_touches(prob, o: PeriodicOrbit) -> bool:
         return True
     beta = prob.plant(o.U).simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES).x[IB]
     return max(beta.max() - prob.hinge.delta_hi, prob.hinge.delta_lo - beta.min()) < near
+
+
+def _sharpest_turn(keys) -> int:
+    """Index of the point where consecutive steps turn most sharply, by what the orbits are (:func:`_key`)."""
+    d = np.diff(np.asarray(keys), axis=0)
+    n = np.maximum(np.linalg.norm(d, axis=1), 1e-300)
+    return int(np.argmin((d[1:] * d[:-1]).sum(axis=1) / (n[1:] * n[:-1]))) + 1

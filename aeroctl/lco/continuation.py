@@ -51,6 +51,7 @@ from aeroctl.lco._turns import (
     _oriented,
     _other_section,
     _retraces,
+    _sharpest_turn,
 )
 from aeroctl.lco.bifurcations import events_between
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
@@ -301,6 +302,13 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                     o_new, t_new, reason = prob.orbit(v_new, x_end, Phi, it), t_home, CLOSED
                 except (ShootingError, np.linalg.LinAlgError):
                     pass
+            if reason == CLOSED and float((_key(o_new) - keys[-1]) @ (keys[1] - keys[0])) < 0:
+                # back at the start against the way it left: no loop, but cycles retraced from a turn that
+                # went unseen; the trace ends at that turn (the sharpest, by what the orbits are)
+                turn = _sharpest_turn(keys)
+                orbits, its, reason = orbits[:turn + 1], its[:turn + 1], TURNED
+                bif = [b for b in bif if b.index <= turn]
+                break
         away = away or np.linalg.norm((v_new - homes[0] * prob.s0 / prob.s) * prob.s / prob.s0) > \
             _AWAY * np.linalg.norm((v_new - v) * prob.s / prob.s0)
         if locate:
