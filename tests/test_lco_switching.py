@@ -248,3 +248,16 @@ def test_a_brief_excursion_between_two_samples_is_not_lost(rom4, U_f):
             peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
             closure = np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max()
             assert closure < 1e-8, (o.U / U_f, closure)
+
+
+@pytest.mark.slow
+def test_a_period_doubled_branch_ends_where_it_meets_the_branch_of_half_its_period(switched_twice):
+    """Beyond that period-doubling point the cycles are the same, half a period later, so by what the orbits
+    are the branch goes straight back: the test for a branch turning back onto its cycles fired there first
+    and ended two of these branches as "branch turned back". Every end of every period-doubled branch of the
+    run is the meeting with the branch of half its period, or a symmetry-breaking point."""
+    _, found = switched_twice
+    doubled = {w["branch"] for w in found.switched if w["type"] == "period-doubling" and w["status"] == "ok"}
+    for k in doubled:
+        for r in found.branches[k].end_reasons:
+            assert r.startswith(("reaches the branch of half its period", "reaches the symmetric branch")), (k, r)

@@ -257,8 +257,11 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                     "step size fell below ds_min (corrector failed)"
                 break
             continue
-        if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or _retraces(keys, _key(o_new))):
-            # the secant reversed, or the step runs along points already traced (a turn over a few steps)
+        near_end = (not prob.half and np.abs(prob.half_way_difference(v_new)).max() < _HALVED) or \
+            (prob.asymmetric and np.abs(means(o_new)).max() < _NEARSYMMETRIC)  # (there the cycles do go back:
+        if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or  # half a period on, or mirrored)
+                                   not near_end and _retraces(keys, _key(o_new))):
+            # the secant reversed, or the step turns straight back onto the cycles traced (a turn unseen)
             if ds > _END_DS:  # the step overshot where the branch ends: close in on it
                 ds *= 0.5
                 continue
