@@ -1,6 +1,7 @@
 """Periodic orbits by shooting: against a long exact simulation, an independent integrator and identities."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -137,3 +138,16 @@ def test_shooting_from_a_short_run_shortens_a_trial_step_that_chatters(rom4):
     short, long = (seed_orbit(rom4, GAP, U, t) for t in (10.0, 40.0))
     assert short.period_s == pytest.approx(long.period_s, rel=1e-10)
     assert np.abs(short.x0 - long.x0).max() <= 1e-9 * np.abs(long.x0).max()
+
+
+def test_a_flight_that_overflows_gives_a_shooting_error_and_no_numpy_warning(rom4):
+    """Above the flutter speed (1.2 U_f) a guess flown for 400 s diverges past the floating-point range. NumPy's
+    overflow warning reached the caller, and the NaN residual passed the convergence test (NaN > tol is
+    false): shooting went on to judge the 'orbit' and said it does not cross its section. Now the guess is
+    refused as divergent: a ShootingError that says so, and no warning."""
+    hinge = FreeplayHinge.from_deg(2.12)
+    plant = FreeplayPlant(rom4, 1.2 * 24.1993, hinge)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ShootingError, match="did not converge .* the flight diverges"):
+            shoot(plant, edge_initial_state(rom4, hinge), 400.0, scale=np.ones(plant.n))

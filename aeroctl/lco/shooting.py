@@ -205,8 +205,7 @@ def shoot(plant: FreeplayPlant, x0, period_s: float, section: str = "upper", hal
     half_period_map : bool, optional
         Solve ``phi_{T/2}(x0) = -x0`` (default: when the vector field is odd).
     tol : float
-        Convergence: largest residual component divided by the orbit's peak
-        of that state [-].
+        Convergence: largest residual component divided by the orbit's peak of that state [-].
     max_iter : int
         Newton iterations allowed.
     scale : array_like (n,), optional
@@ -235,21 +234,22 @@ def shoot(plant: FreeplayPlant, x0, period_s: float, section: str = "upper", hal
     x[IB] = edge
     tau = 0.5 * period_s if half else period_s
     scale = _orbit_scale(plant, x, period_s) if scale is None else np.asarray(scale, dtype=float)
-    F, J, x_end, Phi = residual(plant, x, tau, half)
-    err = float(np.abs(F / scale).max())
-    it = 0
-    while err > tol:
+    with np.errstate(over="ignore", invalid="ignore"):  # (a guess flown long in a divergent flow overflows)
+        F, J, x_end, Phi = residual(plant, x, tau, half)
+    err, it = float(np.abs(F / scale).max()), 0
+    while not err <= tol:  # (a NaN residual is no convergence)
         if it >= max_iter or not np.isfinite(err):
-            raise ShootingError(f"shooting did not converge at U={plant.U:.6g} m/s "
-                                f"(scaled residual {err:.2e} after {it} iterations)")
+            raise ShootingError(f"shooting did not converge at U={plant.U:.6g} m/s (scaled residual {err:.2e} "
+                                f"after {it} iterations{'' if np.isfinite(err) else ': the flight diverges'})")
         d = np.linalg.solve(J, -F)
         for _ in range(30):  # damped Newton: halve the step until the residual falls
             x_new, tau_new = x.copy(), tau + d[IB]
             x_new[np.arange(plant.n) != IB] += d[np.arange(plant.n) != IB]
             if tau_new > 0:
-                try:
-                    F_new, J_new, xe_new, Phi_new = residual(plant, x_new, tau_new, half)
-                    err_new = float(np.abs(F_new / scale).max())
+                try:  # (a long trial flight of an unstable region may overflow: no warning, a shorter step)
+                    with np.errstate(over="ignore", invalid="ignore"):
+                        F_new, J_new, xe_new, Phi_new = residual(plant, x_new, tau_new, half)
+                    err_new = float(np.nan_to_num(np.abs(F_new / scale).max(), nan=np.inf))
                 except RuntimeError:  # the trial flight chatters on an edge (a tangency): a shorter step
                     err_new = np.inf
                 if err_new < err or err_new <= tol:
