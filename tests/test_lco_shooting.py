@@ -151,3 +151,19 @@ def test_a_flight_that_overflows_gives_a_shooting_error_and_no_numpy_warning(rom
         warnings.simplefilter("error")
         with pytest.raises(ShootingError, match="did not converge .* the flight diverges"):
             shoot(plant, edge_initial_state(rom4, hinge), 400.0, scale=np.ones(plant.n))
+
+
+def test_a_seed_shoots_on_the_other_edge_where_its_own_fails(rom4):
+    """Asymmetric gap (-0.2 .. +5.0 deg) at 9.68 m/s (0.4 U_f): from the upper edge's section Newton stalls on
+    the run's guess, and the seed reported no cycle; on the lower edge's section it converges. The seed is
+    that orbit, and it closes on the exact plant."""
+    hinge = FreeplayHinge(math.radians(-0.2), math.radians(5.0))
+    U = 0.4 * 24.1993
+    plant = FreeplayPlant(rom4, U, hinge)
+    run = plant.simulate(edge_initial_state(rom4, hinge), 20.0, 5e-3)
+    with pytest.raises(ShootingError):
+        orbit_from_run(plant, run, "upper")
+    o = seed_orbit(rom4, hinge, U, t_settle=20.0)
+    assert o.section == "lower"
+    peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
+    assert np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max() < 1e-8

@@ -60,7 +60,8 @@ def seed_orbit(model: AeroelasticModel, hinge: FreeplayHinge, U: float, t_settle
     t_settle : float
         Simulated time before shooting [s].
     edge : {"upper", "lower"}
-        Edge the flap starts from.
+        Edge the flap starts from, and the section tried first (then the other edge's: the settled cycle
+        may cross only one of them, or shoot better on the other).
     dt_out : float
         Output interval of the run [s].
 
@@ -78,11 +79,16 @@ def seed_orbit(model: AeroelasticModel, hinge: FreeplayHinge, U: float, t_settle
                          beta_bound=100 * max(hinge.half_width, 1e-12))
     if run.diverged:
         raise ValueError(f"the run at U={U:.6g} m/s diverges: no cycle to seed from")
+    first, other = ("upper", "lower") if edge == "upper" else ("lower", "upper")
     try:
-        return orbit_from_run(plant, run, "upper" if edge == "upper" else "lower")
-    except ShootingError as exc:
-        if model.kind != "peters":
-            raise
+        return orbit_from_run(plant, run, first)
+    except ValueError as exc:  # (ShootingError too) the cycle may cross only the other edge, or shoot there
+        try:
+            return orbit_from_run(plant, run, other)
+        except ValueError:
+            pass
+        if model.kind != "peters" or not isinstance(exc, ShootingError):
+            raise exc from None
         raise ShootingError(f"{exc} (on the full Peters model shooting stalls at the rounding of its lambda_n "
                             f"realization, near 1e-8 at N = 10: AeroelasticModel(kind='rom', M={model.N}) is the "
                             "same model in modal coordinates, and well conditioned)") from exc
