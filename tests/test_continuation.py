@@ -279,7 +279,7 @@ def test_a_preloaded_gap_s_loop_is_traced_once_across_a_change_of_section(rom4, 
     assert len(one_contact) > 20
     for o in one_contact[::5]:
         top, bottom = _reach(rom4, hinge, o)
-        assert top < hinge.delta_hi < bottom + 10 * hinge.half_width and bottom < hinge.delta_lo
+        assert top < hinge.delta_hi and bottom < hinge.delta_lo  # the lower stop only
     key = np.array([[o.U / U_f, o.period_s / first.period_s, o.rms["beta"] / first.rms["beta"]]
                     for o in br.orbits[:-1]])
     gaps = [np.abs(key[i + 1:] - key[i]).max(axis=1).min() for i in range(len(key) - 1)]

@@ -128,6 +128,20 @@ class Problem:
         w[IB] = tau
         return w / self.s
 
+    def pack_orbit(self, orbit: PeriodicOrbit, x=None):
+        """Scaled unknowns of ``orbit`` (its time of flight: half the period on the half-period map), from its
+        own ``x0`` or from ``x``, another state of the same cycle on this problem's section.
+
+        Parameters
+        ----------
+        orbit : PeriodicOrbit
+            The cycle.
+        x : ndarray (n,), optional
+            A state of it on the section [SI] (default ``orbit.x0``).
+        """
+        tau = orbit.period_s / 2 if self.half else orbit.period_s
+        return self.pack(orbit.x0 if x is None else x, tau, orbit.U)
+
     def rhs(self, v, x_end):
         """Vector field at ``x_end`` at the airspeed of ``v`` [SI/s]."""
         return self.segments.rhs(self.unpack(v)[2], x_end)

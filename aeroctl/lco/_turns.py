@@ -85,6 +85,11 @@ def _onward(prob, v, orbits, ds, tol):
     return t_best
 
 
+def _one_period(prob, o: PeriodicOrbit):
+    """One period of the orbit flown on the exact plant, sampled as its signals are (``_N_SAMPLES``)."""
+    return prob.plant(o.U).simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES)
+
+
 def _other_section(prob, orbits):
     """The last orbit of a trace that turned back, on the section of the other gap edge, where the turn is the
     orbit grazing its own section's edge (a turning point of beta on it, within ``_END_NEAR``: beyond it the
@@ -92,8 +97,7 @@ def _other_section(prob, orbits):
     o = orbits[-1]
     if len(orbits) < 2:
         return None
-    plant = prob.plant(o.U)
-    run = plant.simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES)
+    plant, run = prob.plant(o.U), _one_period(prob, o)
     edge, sgn = section_edge(plant, o.section)
     if not abs((sgn * run.x[IB]).max() - sgn * edge) < _END_NEAR * prob.hinge.half_width:  # (beyond the edge)
         return None
@@ -113,17 +117,14 @@ def _homes(prob, orbit, v0=None):
     """``orbit``'s unknowns (scaled in ``prob``'s units) at each of its crossings of ``prob``'s section edge in
     one period, up or down, its own ``v0`` first where given: a closed branch may come back to the same cycle
     at another of them, or, after a change of section, on the other edge."""
-    plant = prob.plant(orbit.U)
+    plant, run, T = prob.plant(orbit.U), _one_period(prob, orbit), orbit.period_s
     edge, sgn = section_edge(plant, prob.section)
-    T = orbit.period_s
-    run = plant.simulate(orbit.x0, T, T / _N_SAMPLES)
-    tau = T / 2 if prob.half else T
     out = [] if v0 is None else [v0]
     up = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
     down = poincare_crossings(run.t, -sgn * run.x[IB], -sgn * run.x[IBD], -sgn * edge)  # (the residual does
     for tc in np.concatenate([up, down]):  # not ask for the direction: see _retraces)
         if v0 is None or 1e-6 * T < tc < (1.0 - 1e-6) * T:
-            out.append(prob.pack(plant.transition(orbit.x0, tc)[0], tau, orbit.U))
+            out.append(prob.pack_orbit(orbit, plant.transition(orbit.x0, tc)[0]))
     return out
 
 
@@ -150,7 +151,7 @@ def _only_touches(prob, o: PeriodicOrbit) -> bool:
     near = _END_NEAR * prob.hinge.half_width
     if o.edge_margins.max() < near:
         return True
-    beta = prob.plant(o.U).simulate(o.x0, o.period_s, o.period_s / _N_SAMPLES).x[IB]
+    beta = _one_period(prob, o).x[IB]
     return max(beta.max() - prob.hinge.delta_hi, prob.hinge.delta_lo - beta.min()) < near
 
 

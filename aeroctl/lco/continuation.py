@@ -195,9 +195,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     max_points = check_int("max_points", max_points, 1)
     if not set(directions) <= {-1, 1} or not directions:
         raise ValueError(f"directions must hold -1 and/or +1, got {directions!r}")
-    scale = _orbit_scale(FreeplayPlant(model, start.U, hinge), start.x0, start.period_s)
-    prob = Problem(model, hinge, start, scale)
-    v0 = prob.pack(start.x0, start.period_s / 2 if start.half_period_map else start.period_s, start.U)
+    prob, v0 = _problem(model, hinge, start)
     Jv0 = prob.jacobian_at(v0)
     homes = _homes(prob, start, v0)
     halves, reasons, counts = {}, {}, dict(prob.counts)
@@ -212,8 +210,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
             other = _other_section(prob, half[0]) if reason == TURNED else None
             if other is None:
                 break
-            p2 = Problem(model, hinge, other, _orbit_scale(prob.plant(other.U), other.x0, other.period_s))
-            v2 = p2.pack(other.x0, other.period_s / 2 if other.half_period_map else other.period_s, other.U)
+            p2, v2 = _problem(model, hinge, other)
             try:
                 t2 = _onward(p2, v2, half[0], ds, tol)
             except (ShootingError, np.linalg.LinAlgError):
@@ -235,6 +232,12 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     return OrbitBranch(hinge=hinge, orbits=orbits, bifurcations=bif, iterations=its,
                        end_reasons=(reasons.get(-1, "start"), reasons.get(1, "start")), start_index=n_lo - 1,
                        corrections=counts)
+
+
+def _problem(model, hinge, orbit):
+    """``(Problem, v)``: the extended system of a branch through ``orbit``, in its units, and its unknowns."""
+    prob = Problem(model, hinge, orbit, _orbit_scale(FreeplayPlant(model, orbit.U, hinge), orbit.x0, orbit.period_s))
+    return prob, prob.pack_orbit(orbit)
 
 
 def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_max, beta_max, tol, locate):

@@ -351,9 +351,8 @@ class SegmentFlow:
         Raises
         ------
         SequenceError
-            A sample, or a turning point of beta between two samples of one
-            segment (cubic Hermite, :func:`aeroctl.lco.signals.turning_points`),
-            lies outside the region its segment assumes (the sequence has changed).
+            A sample, or a turning point of beta between two samples of one segment (cubic Hermite,
+            :func:`aeroctl.lco.signals.turning_points`), lies outside its segment's region (a new sequence).
         """
         Z = self.matrices(U)
         n = self.n
@@ -399,14 +398,15 @@ class SegmentFlow:
     def _check_turns(self, t, b, rate, acc, region, dt):
         """SequenceError where a turning point of beta between two samples of one segment leaves its region (an
         excursion shorter than a sample interval); only turns within ``dt`` x rate of an edge are interpolated."""
-        i = np.flatnonzero((np.sign(rate[:-1]) != np.sign(rate[1:])) & (region[:-1] == region[1:]))
+        i = np.flatnonzero((((rate[:-1] > 0) & (rate[1:] <= 0)) | ((rate[:-1] < 0) & (rate[1:] >= 0))) &
+                           (region[:-1] == region[1:]))  # turns (as turning_points) inside one segment
         r, reach = region[i], dt * np.maximum(np.abs(rate[i]), np.abs(rate[i + 1]))
         top = np.where(r == 1, self.hinge.delta_hi + self._tol, self.hinge.delta_lo + self._tol)  # r != 2
         bottom = np.where(r == 1, self.hinge.delta_lo - self._tol, self.hinge.delta_hi - self._tol)  # r != 0
         near = ((r != 2) & (np.maximum(b[i], b[i + 1]) + reach > top)) | \
             ((r != 0) & (np.minimum(b[i], b[i + 1]) - reach < bottom))
         i, r, top, bottom = i[near], r[near], top[near], bottom[near]
-        beta_turn = turning_points(t, b, rate, acc, i)[2] if i.size else i
+        beta_turn = turning_points(t, b, rate, acc, i)[2]  # (none near: empty)
         if np.any((r != 2) & (beta_turn > top)) or np.any((r != 0) & (beta_turn < bottom)):
             raise SequenceError("a turning point between two samples leaves its segment's region")
 
