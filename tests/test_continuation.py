@@ -10,10 +10,12 @@ from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze, sweep
 from aeroctl.lco._corrector import Problem
+from aeroctl.lco._turns import _retraces
 from aeroctl.lco.branches import hysteresis_interval, trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.segments import SequenceError
 from aeroctl.lco.shooting import ShootingError, _orbit_scale, orbit_from_run, residual, shoot
+from aeroctl.model import AeroelasticModel
 
 GAP = FreeplayHinge.from_deg(2.12)
 
@@ -391,3 +393,39 @@ def test_a_branch_back_at_its_start_against_the_way_it_left_is_not_a_loop(rom4, 
     assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10))
     events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
     assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-5) for a, b in zip(events, events[1:]))
+
+
+def test_a_fold_at_a_grazing_is_no_retrace_where_the_period_goes_on():
+    """Keys (log U, log T, log RMS) along a branch: airspeed and amplitude fall by a percent a step while the
+    period falls by 1e-4. A step where airspeed and amplitude turn back and the period goes on falling (a
+    fold touching a grazing: other cycles) is no retrace, though by the raw cosine it reverses (-0.99); a step
+    back onto the points traced, every measure reversed, is one."""
+    s = np.arange(8.0)
+    keys = [np.array([-0.01 * k, -1e-4 * k, -0.01 * k, -0.012 * k]) for k in s]
+    fold = keys[-1] + np.array([0.006, -1e-4, 0.006, 0.007])
+    back = keys[-1] + 0.6 * (keys[-2] - keys[-1])
+    assert float((fold - keys[-1]) @ (keys[-1] - keys[-2])) < -0.99 * np.linalg.norm(fold - keys[-1]) * \
+        np.linalg.norm(keys[-1] - keys[-2])
+    assert not _retraces(keys, fold)
+    assert _retraces(keys, back)
+
+
+def test_a_fold_next_to_a_grazing_near_flutter_is_passed(U_f_peters):
+    """ROM + static correction (M = 4), the paper's gap, main branch up from 0.3 U_f: near 0.9953 U_f a fold
+    of cycles lies next to a grazing (one step passed both). Past it amplitude and airspeed turn back together
+    while the period goes on, and the step was taken for a retrace of the cycles traced: the branch ended as
+    "branch turned back" near 0.9968 U_f. It now goes on to the amplitude bound, as the other models'
+    branches do. The fold is located with a multiplier +1, and just above it two distinct cycles exist on the
+    exact plant (re-shot there from the points either side of the fold: other switches per period)."""
+    model = AeroelasticModel(kind="rom-sc", M=4)
+    U_f = U_f_peters
+    (br,) = trace_branches(model, GAP, [0.3 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    assert br.end_reasons[1].startswith("amplitude bound") and not any("turned back" in r for r in br.end_reasons)
+    (fold,) = [b for b in br.bifurcations if b.type == "fold" and 0.995 < b.U / U_f < 0.996]
+    assert fold.located and abs(fold.multiplier - 1.0) < 1e-6
+    U = fold.U + 1e-4 * U_f
+    plant = FreeplayPlant(model, U, GAP)
+    sides = [min(part, key=lambda o: abs(o.U - U)) for part in (br.orbits[fold.index - 4:fold.index],
+                                                               br.orbits[fold.index:fold.index + 4])]
+    a, b = (shoot(plant, o.x0, o.period_s) for o in sides)
+    assert a.n_switches != b.n_switches and abs(a.period_s / b.period_s - 1) > 1e-5

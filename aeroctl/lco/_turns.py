@@ -27,6 +27,7 @@ _END_NEAR = 0.05  # a reversal this close to the edges is the branch's end point
 _HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
 _REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
 _AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
+_RECENT = 6  # the points whose steps set each measure's unit in a retrace test (:func:`_retraces`)
 
 
 def _key(o: PeriodicOrbit) -> np.ndarray:
@@ -43,10 +44,17 @@ def _retraces(keys, key_new) -> bool:
     own length of the polyline through the points traced. Then the branch retraces cycles from another of
     their crossings of the section's edge (where a turning point of beta touches that edge, its upward and
     downward crossings merge), with no reversal of the unknowns to show it. A fold turns in airspeed only
-    (the other measures go on)."""
+    (the other measures go on).
+
+    Each measure counts in units of its own change over the last few steps (``_RECENT``): near a fold
+    that touches a grazing, amplitude and airspeed turn back together while the period, whose logarithm
+    moves a hundred times less per step, goes on; those are other cycles, not a retrace."""
     if len(keys) < 2:
         return False
     K = np.asarray(keys)
+    unit = np.abs(np.diff(K[-_RECENT:], axis=0)).max(axis=0)
+    unit = np.maximum(unit, 1e-6 * unit.max() + 1e-300)  # (a measure that stood still: its rounding unweighted)
+    K, key_new = K / unit, key_new / unit
     back, step = K[-1] - K[-2], key_new - K[-1]
     if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
         return False
