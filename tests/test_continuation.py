@@ -429,3 +429,35 @@ def test_a_fold_next_to_a_grazing_near_flutter_is_passed(U_f_peters):
                                                                br.orbits[fold.index:fold.index + 4])]
     a, b = (shoot(plant, o.x0, o.period_s) for o in sides)
     assert a.n_switches != b.n_switches and abs(a.period_s / b.period_s - 1) > 1e-5
+
+
+def _crossings(model, hinge, o, edge):
+    """Crossings of ``beta = edge`` per period, on the exact plant."""
+    beta = FreeplayPlant(model, o.U, hinge).simulate(o.x0, o.period_s, o.period_s / 4000).x[2]
+    side = np.sign(beta[1:] - edge)
+    return int(np.count_nonzero(side != np.roll(side, -1)))
+
+
+def test_a_branch_whose_start_crossing_merges_goes_on_from_another_crossing_of_the_same_edge(rom4, U_f):
+    """Preloaded gap (0.362 .. 2.410 deg), the period-doubled branch born at 0.4317 U_f, shot on the lower
+    edge: near 0.3208 U_f a small excursion of beta below the lower edge shrinks to a turning point on it, and
+    the orbit's start crossing merges with the next one. The orbit never reaches the upper edge, so no other
+    section could take it, and the branch ended "branch turned back" there; the period-doubled branch born at
+    0.4047 U_f ended at the same grazing, and one branch was reported as two. The cycle is now shot again
+    from its other crossing of the lower edge (the deep excursion into that stop) and the branch goes on:
+    one branch from one period-doubling point to the other, both sides of the grazing closing on the exact
+    plant, with four and with two crossings of the lower edge per period, and no cycle visited twice."""
+    hinge = FreeplayHinge(0.006322474733617271, 0.042056823536132264)
+    found = trace_branches(rom4, hinge, [0.6892 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0, switch=1)
+    assert not any("turned back" in r for b in found.branches for r in b.end_reasons)
+    (pd,) = [b for b in found.branches if not b.end_reasons[0].startswith("closed")]
+    assert all(r.startswith("reaches the branch of half its period") for r in pd.end_reasons)
+    assert [w["status"] for w in found.switched] == ["ok", "ok (on an earlier branch)"]
+    near = [o for o in pd.orbits if abs(o.U / U_f - 0.3208) < 0.003]
+    counts = {_crossings(rom4, hinge, o, hinge.delta_lo) for o in near}
+    assert {2, 4} <= counts
+    for o in pd.orbits[::15]:
+        x_end = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
+        assert np.abs(x_end[:6] - o.x0[:6]).max() < 1e-7 * np.abs(o.x0[:6]).max()
+    key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in pd.orbits])
+    assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10))

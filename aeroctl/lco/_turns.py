@@ -9,9 +9,9 @@ Helpers of :mod:`aeroctl.lco.continuation` (see ``designs/lco.md``, *Ends*):
   secant (:func:`_retraces`): where a turning point of beta reaches the
   section's edge, its up and down crossings merge and the unknowns run on
   while the cycles go back;
-- there the orbit is **handed to the other edge's section**
-  (:func:`_other_section`) and followed on the way that does not go back
-  (:func:`_onward`).
+- there the orbit is **shot again from another crossing**, of its own edge
+  away from that turning point or of the other edge (:func:`_other_section`),
+  and followed on the way that does not go back (:func:`_onward`).
 """
 
 from __future__ import annotations
@@ -99,26 +99,46 @@ def _one_period(prob, o: PeriodicOrbit):
 
 
 def _other_section(prob, orbits):
-    """The last orbit of a trace that turned back, on the section of the other gap edge, where the turn is the
-    orbit grazing its own section's edge (a turning point of beta on it, within ``_END_NEAR``: beyond it the
-    orbit no longer crosses that edge) and it crosses the other edge; else None."""
+    """The last orbit of a trace that turned back, shot again from another crossing, where the turn is the
+    orbit grazing its own section's edge next to its start: a turning point of beta on that edge (within
+    ``_END_NEAR``) adjacent to ``x0``, beyond which ``x0``'s crossing and the next merge and vanish. The same
+    cycle is shot on its section from a crossing of that edge away from such turning points (the orbit goes
+    on into that stop elsewhere), else on the other edge's section where the orbit crosses it; None where
+    neither is crossed, or the turn is not there.
+    """
     o = orbits[-1]
     if len(orbits) < 2:
         return None
     plant, run = prob.plant(o.U), _one_period(prob, o)
+    t, beta, rate, T = run.t, run.x[IB], run.x[IBD], o.period_s
     edge, sgn = section_edge(plant, o.section)
-    if not abs((sgn * run.x[IB]).max() - sgn * edge) < _END_NEAR * prob.hinge.half_width:  # (beyond the edge)
+    k = np.flatnonzero(np.sign(rate[1:]) != np.sign(rate[:-1]))  # a turning point between samples k and k+1
+    t_turn = t[k]
+    grazes = np.minimum(np.abs(beta[k] - edge), np.abs(beta[k + 1] - edge)) < _END_NEAR * prob.hinge.half_width
+    if not grazes.any():
         return None
+
+    def next_to_grazing(tc):  # either turning point next to the crossing at tc (over the period's wrap) grazes
+        before, after = np.flatnonzero(t_turn < tc), np.flatnonzero(t_turn > tc)
+        i = before[-1] if before.size else len(t_turn) - 1
+        j = after[0] if after.size else 0
+        return bool(grazes[i] or grazes[j])
+
+    if not next_to_grazing(0.5 * (t[0] + t[1])):  # the grazing is elsewhere: no merging at x0
+        return None
+    own = [tc for tc in poincare_crossings(t, sgn * beta, sgn * rate, sgn * edge)
+           if 1e-6 * T < tc < (1.0 - 1e-6) * T and not next_to_grazing(tc)]
     other = "lower" if o.section == "upper" else "upper"
-    edge, sgn = section_edge(plant, other)
-    cross = poincare_crossings(run.t, sgn * run.x[IB], sgn * run.x[IBD], sgn * edge)
-    if not cross.size:
-        return None
-    try:
-        return shoot(plant, plant.transition(o.x0, cross[0])[0], o.period_s, section=other,
-                     half_period_map=o.half_period_map)
-    except ShootingError:
-        return None
+    edge_o, sgn_o = section_edge(plant, other)
+    for section, times in ((o.section, own), (other, poincare_crossings(t, sgn_o * beta, sgn_o * rate,
+                                                                         sgn_o * edge_o))):
+        for tc in times[:1]:
+            try:
+                return shoot(plant, plant.transition(o.x0, tc)[0], T, section=section,
+                             half_period_map=o.half_period_map)
+            except ShootingError:
+                continue
+    return None
 
 
 def _homes(prob, orbit, v0=None):
