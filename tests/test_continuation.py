@@ -10,7 +10,7 @@ from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze, sweep
 from aeroctl.lco._corrector import Problem
-from aeroctl.lco._turns import _retraces
+from aeroctl.lco._turns import _retraces, _revisits
 from aeroctl.lco.branches import hysteresis_interval, trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.segments import SequenceError
@@ -461,3 +461,37 @@ def test_a_branch_whose_start_crossing_merges_goes_on_from_another_crossing_of_t
         assert np.abs(x_end[:6] - o.x0[:6]).max() < 1e-7 * np.abs(o.x0[:6]).max()
     key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in pd.orbits])
     assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10))
+
+
+def test_a_step_onto_cycles_traced_is_seen_either_way():
+    """Keys on a circle (a closed loop of cycles): a step that lands on its first arc, going the way it was
+    traced, is round the loop (+1); against it, a retrace (-1); a step 5 % of its length off the arc, or
+    onto the last few steps only, is neither (0). The other direction's trace counts as traced."""
+    phi = np.linspace(0.0, 1.9 * np.pi, 40)
+    keys = [np.array([np.cos(p), np.sin(p), 0.0]) for p in phi]
+    on = np.array([np.cos(0.5), np.sin(0.5), 0.0])
+    assert _revisits(keys, on) == 1
+    assert _revisits(keys, on + np.array([0.0, 0.0, 0.05 * np.linalg.norm(on - keys[-1])])) == 0
+    back = keys[-1] + 0.5 * (keys[-3] - keys[-1])
+    assert _revisits(keys, back) == 0  # the last steps are not asked about (the retrace test is)
+    rev = [keys[-1], keys[6]]  # another trace, now at a point of this one, stepping back along it
+    assert _revisits(rev, keys[5] + 0.3 * (keys[4] - keys[5]), [keys]) == -1
+
+
+@pytest.mark.slow
+def test_a_loop_back_onto_its_cycles_at_other_crossings_is_traced_once(rom4, U_f):
+    """Preloaded gap (0.660 .. 6.653 deg), seeds 0.4765 and 0.4975 U_f, period-doubling branches switched: a
+    small loop of cycles with 24 to 26 edge crossings per period (0.4757 .. 0.4782 U_f) came back onto its
+    cycles at other crossings of its section than the start's, and was traced round five times (56 points
+    visited twice, every fold reported five times). A step onto cycles already traced now ends the trace
+    (a loop, or a retrace cut at its turn): no cycle visited twice on any branch, and no event twice."""
+    hinge = FreeplayHinge(0.011510499817067482, 0.11612498806405328)
+    found = trace_branches(rom4, hinge, [0.47647 * U_f, 0.49753 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0,
+                           switch=1)
+    for br in found.branches:
+        key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in br.orbits])
+        closed = br.end_reasons[0].startswith("closed")
+        assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10)
+                   if not (closed and j < 3))
+        events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
+        assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-6) for a, b in zip(events, events[1:]))

@@ -28,6 +28,8 @@ _HOME = 0.25  # a step whose chord passes this close to the start (over the step
 _REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
 _AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
 _RECENT = 6  # the points whose steps set each measure's unit in a retrace test (:func:`_retraces`)
+_ON_TRACE = 0.02  # a step ending this close (over its length) to the points traced is back on their cycles
+_SKIP = 3  # ... beyond the latest this many steps (:func:`_revisits`)
 
 
 def _key(o: PeriodicOrbit) -> np.ndarray:
@@ -46,21 +48,49 @@ def _retraces(keys, key_new) -> bool:
     downward crossings merge), with no reversal of the unknowns to show it. A fold turns in airspeed only
     (the other measures go on).
 
-    Each measure counts in units of its own change over the last few steps (``_RECENT``): near a fold
-    that touches a grazing, amplitude and airspeed turn back together while the period, whose logarithm
-    moves a hundred times less per step, goes on; those are other cycles, not a retrace."""
+    The test must hold both in the measures as they are and with each measure in units of its own change
+    over the last few steps (``_RECENT``); an exact retrace reverses every measure, so it passes both. Near a
+    fold that touches a grazing, amplitude and airspeed turn back together while the period, whose
+    logarithm moves a hundred times less per step, goes on: by the first test a retrace, by the second other
+    cycles. Where a measure that barely moved over the last steps turns, the second test alone can see a
+    reversal the first does not."""
     if len(keys) < 2:
         return False
     K = np.asarray(keys)
     unit = np.abs(np.diff(K[-_RECENT:], axis=0)).max(axis=0)
     unit = np.maximum(unit, 1e-6 * unit.max() + 1e-300)  # (a measure that stood still: its rounding unweighted)
-    K, key_new = K / unit, key_new / unit
+    return _turns_onto(K, key_new) and _turns_onto(K / unit, key_new / unit)
+
+
+def _turns_onto(K, key_new) -> bool:
+    """:func:`_retraces`' test in the given units: the step reverses the last one and ends on the polyline."""
     back, step = K[-1] - K[-2], key_new - K[-1]
     if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
         return False
     a, ab = K[:-1], np.diff(K, axis=0)
     w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
     return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
+
+
+def _revisits(keys, key_new, earlier=()) -> int:
+    """Whether the step to ``key_new`` lands on cycles traced before the last ``_SKIP`` steps of ``keys``,
+    or anywhere on the polylines ``earlier`` (the other direction's trace, this one's before a handover),
+    within ``_ON_TRACE`` of its length, by what the orbits are (:func:`_key`); and which way: +1 along the
+    way they were traced (the branch has come round a loop), -1 against it (it retraces them), 0 not there.
+    Distinct cycles do not meet in all these measures at once; a loop whose cycles come back at other
+    section crossings than the start's, and a retrace the tests above did not see, do."""
+    K = np.asarray(keys)
+    step = key_new - K[-1]
+    lines = ([K[:-_SKIP]] if len(K) >= _SKIP + 2 else []) + [np.asarray(e) for e in earlier if len(e) >= 2]
+    best, way = _ON_TRACE * np.linalg.norm(step), 0
+    for L in lines:
+        a, ab = L[:-1], np.diff(L, axis=0)
+        w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+        d = np.linalg.norm(a + w[:, None] * ab - key_new, axis=1)
+        j = int(np.argmin(d))
+        if d[j] < best:
+            best, way = d[j], 1 if float(ab[j] @ step) > 0 else -1
+    return way
 
 
 def _oriented(prob, Jv, direction):

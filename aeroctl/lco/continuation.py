@@ -51,6 +51,7 @@ from aeroctl.lco._turns import (
     _oriented,
     _other_section,
     _retraces,
+    _revisits,
     _sharpest_turn,
 )
 from aeroctl.lco.bifurcations import events_between
@@ -65,6 +66,7 @@ _END_DS = 1e-3  # steps are halved down to this where they pass through an end o
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
 CLOSED = "closed loop: the branch returns to its start (an isola)"
+LOOPED = "closed loop: the branch comes back onto cycles it traced (at other crossings of its section)"
 TURNED = "branch turned back"
 ENDPOINT = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
 _HANDOVERS = 4  # most changes of section per direction (the orbit leaving the edge it is shot on)
@@ -204,7 +206,9 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
         if CLOSED in reasons.values():  # traced whole the other way
             reasons[direction] = CLOSED
             continue
-        half, reason = _trace(prob, start, v0, _oriented(prob, Jv0, direction), max_points, homes, *options)
+        before = [[_key(o) for o in h[0]] for h in halves.values()]  # the other direction's trace
+        half, reason = _trace(prob, start, v0, _oriented(prob, Jv0, direction), max_points, homes, *options,
+                              before)
         counts = {k: prob.counts[k] for k in counts}
         for _ in range(_HANDOVERS):  # the orbit left its section: on along the other edge
             other = _other_section(prob, half[0]) if reason == TURNED else None
@@ -216,7 +220,8 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
             except (ShootingError, np.linalg.LinAlgError):
                 break
             more, reason = _trace(p2, other, v2, t2, max_points - len(half[0]) + 1,
-                                  _homes(p2, other, v2) + _homes(p2, start), *options)
+                                  _homes(p2, other, v2) + _homes(p2, start), *options,
+                                  before + [[_key(o) for o in half[0][:-1]]])
             counts = {k: counts[k] + p2.counts[k] for k in counts}
             n = len(half[0]) - 1  # more[0] is the same cycle as half's last orbit, on the other section
             half = (half[0] + more[0][1:], half[1] + [replace(b, index=b.index + n) for b in more[1]],
@@ -240,8 +245,10 @@ def _problem(model, hinge, orbit):
     return prob, prob.pack_orbit(orbit)
 
 
-def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_max, beta_max, tol, locate):
-    """One direction: returns ``((orbits, bifurcations, iterations), end reason)``."""
+def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_max, beta_max, tol, locate,
+           earlier=()):
+    """One direction: returns ``((orbits, bifurcations, iterations), end reason)``; ``earlier``: keys of the
+    traces before this one (:func:`_key`), whose cycles end it where it comes onto them."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
     away = False  # whether the branch has left its start
@@ -318,6 +325,16 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 orbits, its, reason = orbits[:turn + 1], its[:turn + 1], TURNED
                 bif = [b for b in bif if b.index <= turn]
                 break
+        back_on = 0 if reason == CLOSED else _revisits(keys, _key(o_new), earlier)
+        if back_on > 0:  # on cycles traced already, along them: round a loop
+            reason = LOOPED
+            break
+        if back_on < 0:  # against them: a retrace unseen, from the sharpest turn on (by what the orbits are)
+            turn = _sharpest_turn(keys + [_key(o_new)]) if len(keys) > 1 else 0  # (first step: back at once)
+            orbits, its, keys = orbits[:turn + 1], its[:turn + 1], keys[:turn + 1]
+            bif = [b for b in bif if b.index <= turn]
+            reason = ENDPOINT if _only_touches(prob, orbits[-1]) else TURNED
+            break
         away = away or np.linalg.norm((v_new - homes[0] * prob.s0 / prob.s) * prob.s / prob.s0) > \
             _AWAY * np.linalg.norm((v_new - v) * prob.s / prob.s0)
         if locate:
