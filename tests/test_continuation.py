@@ -495,3 +495,25 @@ def test_a_loop_back_onto_its_cycles_at_other_crossings_is_traced_once(rom4, U_f
                    if not (closed and j < 3))
         events = sorted((b.type, b.U / U_f) for b in br.bifurcations)
         assert all(not (a[0] == b[0] and abs(a[1] - b[1]) < 1e-6) for a, b in zip(events, events[1:]))
+
+
+@pytest.mark.slow
+def test_a_branch_that_shrinks_into_a_stop_ends_on_the_linear_flutter_oscillation(rom4, U_f):
+    """Preloaded gap (0.403 .. 4.551 deg), seeds 0.3122 and 0.5105 U_f, period-doubling branches switched: the
+    branch born at 0.8469 U_f ends where its excursion into the gap shrinks to a touch from the lower stop
+    (the preload puts that stop's equilibrium inside it). It was reported as "branch turned back". Beyond
+    it the orbit would stay in the stop: the linear flap-spring plant, neutral only at its flutter speed.
+    The end orbit is that plant's neutral oscillation: an eigenvalue on the imaginary axis at the orbit's
+    frequency, and on the exact plant beta reaches above the lower edge by less than 1e-3 half-gaps."""
+    hinge = FreeplayHinge(0.007037939413199544, 0.07942547285510657)
+    found = trace_branches(rom4, hinge, [0.31221 * U_f, 0.51054 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0,
+                           switch=1)
+    ends = [(br.orbits[0] if k == 0 else br.orbits[-1]) for br in found.branches
+            for k, r in enumerate(br.end_reasons) if "from a stop" in r]
+    assert ends
+    for end in ends:
+        top = _reach(rom4, hinge, end)[0]
+        assert top - hinge.delta_lo < 1e-3 * hinge.half_width
+        lam = np.linalg.eigvals(rom4.state_matrices(end.U)[0])
+        k = np.argmin(np.abs(lam.imag - 2 * np.pi * end.frequency_hz))
+        assert abs(lam[k].imag / (2 * np.pi * end.frequency_hz) - 1) < 1e-4 and abs(lam[k].real) < 1e-4 * lam[k].imag

@@ -213,6 +213,15 @@ def _only_touches(prob, o: PeriodicOrbit) -> bool:
     return max(beta.max() - prob.hinge.delta_hi, prob.hinge.delta_lo - beta.min()) < near
 
 
+def _only_in_stop(prob, o: PeriodicOrbit) -> bool:
+    """Whether the orbit stays in one stop and reaches into the gap by less than ``_END_NEAR`` of the half
+    gap: the end point of a branch born from the linear oscillation of the plant with its flap spring,
+    which is neutral only at that plant's flutter speed (a preload puts the stop's equilibrium inside it)."""
+    near = _END_NEAR * prob.hinge.half_width
+    beta = _one_period(prob, o).x[IB]
+    return bool(beta.max() - prob.hinge.delta_lo < near or prob.hinge.delta_hi - beta.min() < near)
+
+
 def _sharpest_turn(keys) -> int:
     """Index of the point where consecutive steps turn most sharply, by what the orbits are (:func:`_key`)."""
     d = np.diff(np.asarray(keys), axis=0)

@@ -46,6 +46,7 @@ from aeroctl.lco._turns import (
     _home,
     _homes,
     _key,
+    _only_in_stop,
     _only_touches,
     _onward,
     _oriented,
@@ -69,6 +70,7 @@ CLOSED = "closed loop: the branch returns to its start (an isola)"
 LOOPED = "closed loop: the branch comes back onto cycles it traced (at other crossings of its section)"
 TURNED = "branch turned back"
 ENDPOINT = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
+IN_STOP = "end point: the orbit touches the gap only tangentially from a stop (linear flutter oscillation)"
 _HANDOVERS = 4  # most changes of section per direction (the orbit leaving the edge it is shot on)
 
 
@@ -266,8 +268,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         except (ShootingError, np.linalg.LinAlgError):
             ds *= 0.5
             if ds < ds_min:
-                reason = ENDPOINT if _only_touches(prob, orbits[-1]) else \
-                    "step size fell below ds_min (corrector failed)"
+                reason = _end_point(prob, orbits[-1]) or "step size fell below ds_min (corrector failed)"
                 break
             continue
         near_end = (not prob.half and np.abs(prob.half_way_difference(v_new)).max() < _HALVED) or \
@@ -282,7 +283,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 prob.pin = False  # the shortest step once more with the airspeed free before giving up
                 continue
             prob.pin = True
-            reason = ENDPOINT if _only_touches(prob, orbits[-1]) else TURNED
+            reason = _end_point(prob, orbits[-1]) or TURNED
             break
         prob.pin = True
         m_new, m_old = means(o_new), means(orbits[-1])
@@ -333,7 +334,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             turn = _sharpest_turn(keys + [_key(o_new)]) if len(keys) > 1 else 0  # (first step: back at once)
             orbits, its, keys = orbits[:turn + 1], its[:turn + 1], keys[:turn + 1]
             bif = [b for b in bif if b.index <= turn]
-            reason = ENDPOINT if _only_touches(prob, orbits[-1]) else TURNED
+            reason = _end_point(prob, orbits[-1]) or TURNED
             break
         away = away or np.linalg.norm((v_new - homes[0] * prob.s0 / prob.s) * prob.s / prob.s0) > \
             _AWAY * np.linalg.norm((v_new - v) * prob.s / prob.s0)
@@ -371,6 +372,12 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
     folds = [b.orbit for b in bif if b.type == "fold"]
     bif = [b for b in bif if not (b.type == "branch-point" and any(_same(b.orbit, f) for f in folds))]
     return (orbits, bif, its), reason
+
+
+def _end_point(prob, o):
+    """The end point ``o`` is, where a trace can go no further: ENDPOINT (the orbit touches the stops only),
+    IN_STOP (it touches the gap only, from a stop), or None."""
+    return ENDPOINT if _only_touches(prob, o) else IN_STOP if _only_in_stop(prob, o) else None
 
 
 def _predict(v, t, ds, v_prev, v_prev2):
