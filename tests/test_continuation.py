@@ -470,12 +470,13 @@ def test_a_step_onto_cycles_traced_is_seen_either_way():
     phi = np.linspace(0.0, 1.9 * np.pi, 40)
     keys = [np.array([np.cos(p), np.sin(p), 0.0]) for p in phi]
     on = np.array([np.cos(0.5), np.sin(0.5), 0.0])
-    assert _revisits(keys, on) == 1
-    assert _revisits(keys, on + np.array([0.0, 0.0, 0.05 * np.linalg.norm(on - keys[-1])])) == 0
+    assert _revisits(keys, on) == (1, False)
+    assert _revisits(keys, on + np.array([0.0, 0.0, 0.05 * np.linalg.norm(on - keys[-1])]))[0] == 0
     back = keys[-1] + 0.5 * (keys[-3] - keys[-1])
-    assert _revisits(keys, back) == 0  # the last steps are not asked about (the retrace test is)
+    assert _revisits(keys, back)[0] == 0  # the last steps are not asked about (the retrace test is)
     rev = [keys[-1], keys[6]]  # another trace, now at a point of this one, stepping back along it
-    assert _revisits(rev, keys[5] + 0.3 * (keys[4] - keys[5]), [keys]) == -1
+    assert _revisits(rev, keys[5] + 0.3 * (keys[4] - keys[5]), other=[keys]) == (-1, True)
+    assert _revisits(rev, keys[5] + 0.3 * (keys[4] - keys[5]), own=[keys]) == (-1, False)
 
 
 @pytest.mark.slow

@@ -72,25 +72,30 @@ def _turns_onto(K, key_new) -> bool:
     return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
 
 
-def _revisits(keys, key_new, earlier=()) -> int:
-    """Whether the step to ``key_new`` lands on cycles traced before the last ``_SKIP`` steps of ``keys``,
-    or anywhere on the polylines ``earlier`` (the other direction's trace, this one's before a handover),
-    within ``_ON_TRACE`` of its length, by what the orbits are (:func:`_key`); and which way: +1 along the
-    way they were traced (the branch has come round a loop), -1 against it (it retraces them), 0 not there.
-    Distinct cycles do not meet in all these measures at once; a loop whose cycles come back at other
-    section crossings than the start's, and a retrace the tests above did not see, do."""
+def _revisits(keys, key_new, own=(), other=()) -> tuple:
+    """Whether the step to ``key_new`` lands on cycles traced: before the last ``_SKIP`` steps of ``keys``, on
+    the polylines ``own`` (this direction's trace before a handover) or on ``other`` (the other direction's
+    trace), within ``_ON_TRACE`` of its length, by what the orbits are (:func:`_key`). Returns ``(way,
+    on_other)``: ``way`` +1 along the way they were traced (the branch has come round a loop), -1 against it
+    (it retraces them), 0 not there; ``on_other`` whether they are the other direction's (the two directions
+    meet: a closed branch). Distinct cycles do not meet in all these measures at once; a loop whose cycles
+    come back at other section crossings than the start's, and a retrace the tests above did not see, do."""
     K = np.asarray(keys)
     step = key_new - K[-1]
-    lines = ([K[:-_SKIP]] if len(K) >= _SKIP + 2 else []) + [np.asarray(e) for e in earlier if len(e) >= 2]
-    best, way = _ON_TRACE * np.linalg.norm(step), 0
-    for L in lines:
+    lines = [(L, False) for L in ([K[:-_SKIP]] if len(K) >= _SKIP + 2 else []) + list(own)]
+    lines += [(L, True) for L in other]
+    best, way, on_other = _ON_TRACE * np.linalg.norm(step), 0, False
+    for L, theirs in lines:
+        if len(L) < 2:
+            continue
+        L = np.asarray(L)
         a, ab = L[:-1], np.diff(L, axis=0)
         w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
         d = np.linalg.norm(a + w[:, None] * ab - key_new, axis=1)
         j = int(np.argmin(d))
         if d[j] < best:
-            best, way = d[j], 1 if float(ab[j] @ step) > 0 else -1
-    return way
+            best, way, on_other = d[j], 1 if float(ab[j] @ step) > 0 else -1, theirs
+    return way, on_other
 
 
 def _oriented(prob, Jv, direction):

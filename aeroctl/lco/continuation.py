@@ -208,9 +208,9 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
         if CLOSED in reasons.values():  # traced whole the other way
             reasons[direction] = CLOSED
             continue
-        before = [[_key(o) for o in h[0]] for h in halves.values()]  # the other direction's trace
+        other_way = [[_key(o) for o in h[0]] for h in halves.values()]  # the other direction's trace
         half, reason = _trace(prob, start, v0, _oriented(prob, Jv0, direction), max_points, homes, *options,
-                              before)
+                              (), other_way)
         counts = {k: prob.counts[k] for k in counts}
         for _ in range(_HANDOVERS):  # the orbit left its section: on along the other edge
             other = _other_section(prob, half[0]) if reason == TURNED else None
@@ -223,7 +223,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
                 break
             more, reason = _trace(p2, other, v2, t2, max_points - len(half[0]) + 1,
                                   _homes(p2, other, v2) + _homes(p2, start), *options,
-                                  before + [[_key(o) for o in half[0][:-1]]])
+                                  [[_key(o) for o in half[0][:-1]]], other_way)
             counts = {k: counts[k] + p2.counts[k] for k in counts}
             n = len(half[0]) - 1  # more[0] is the same cycle as half's last orbit, on the other section
             half = (half[0] + more[0][1:], half[1] + [replace(b, index=b.index + n) for b in more[1]],
@@ -248,9 +248,10 @@ def _problem(model, hinge, orbit):
 
 
 def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_max, beta_max, tol, locate,
-           earlier=()):
-    """One direction: returns ``((orbits, bifurcations, iterations), end reason)``; ``earlier``: keys of the
-    traces before this one (:func:`_key`), whose cycles end it where it comes onto them."""
+           own=(), other=()):
+    """One direction: returns ``((orbits, bifurcations, iterations), end reason)``; ``own``, ``other``: keys
+    (:func:`_key`) of this direction's trace before a handover and of the other direction's, whose cycles
+    end it where it comes onto them."""
     orbits, bif, its = [start], [], [0]
     v_prev = v_prev2 = None
     away = False  # whether the branch has left its start
@@ -326,8 +327,8 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 orbits, its, reason = orbits[:turn + 1], its[:turn + 1], TURNED
                 bif = [b for b in bif if b.index <= turn]
                 break
-        back_on = 0 if reason == CLOSED else _revisits(keys, _key(o_new), earlier)
-        if back_on > 0:  # on cycles traced already, along them: round a loop
+        back_on, met = (0, False) if reason == CLOSED else _revisits(keys, _key(o_new), own, other)
+        if back_on > 0 or met:  # on cycles traced already: round a loop, or onto the other direction's trace
             reason = LOOPED
             break
         if back_on < 0:  # against them: a retrace unseen, from the sharpest turn on (by what the orbits are)
