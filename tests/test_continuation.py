@@ -518,3 +518,29 @@ def test_a_branch_that_shrinks_into_a_stop_ends_on_the_linear_flutter_oscillatio
         lam = np.linalg.eigvals(rom4.state_matrices(end.U)[0])
         k = np.argmin(np.abs(lam.imag - 2 * np.pi * end.frequency_hz))
         assert abs(lam[k].imag / (2 * np.pi * end.frequency_hz) - 1) < 1e-4 and abs(lam[k].real) < 1e-4 * lam[k].imag
+
+
+def test_a_fold_of_cycles_that_barely_reach_a_stop_is_a_fold_not_the_end_point(rom4, U_f):
+    """Preloaded gap (0.035 .. 4.859 deg), the closed branch of the 0.6849 U_f cycle: near 0.4023 U_f its
+    cycles barely reach the lower stop (every turning point within 0.05 half-gaps of an edge) and the branch
+    folds, a multiplier through +1. Such a fold was renamed a grazing, as at the grazing end point, where
+    the cycles are the free-flap plant's neutral oscillation; these are not (that plant has no eigenvalue on
+    the imaginary axis at their frequency). It is a fold: the real multiplier nearest +1 lies on opposite
+    sides of 1 either side of it, and over the whole branch every change in the number of multipliers
+    outside the circle is one an event in that step accounts for."""
+    hinge = FreeplayHinge(0.0006087435051920264, 0.08481270290953265)
+    (br,) = trace_branches(rom4, hinge, [0.6849 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0).branches
+    (fold,) = [b for b in br.bifurcations if 0.4022 < b.U / U_f < 0.4024]
+    assert fold.type == "fold" and abs(fold.multiplier - 1.0) < 1e-6
+    near_one = [float(o.map_multipliers[np.argmin(np.abs(o.map_multipliers - 1))].real)
+                for o in (br.orbits[fold.index - 1], br.orbits[fold.index])]
+    assert (near_one[0] - 1) * (near_one[1] - 1) < 0
+    lam = np.linalg.eigvals(rom4.with_(flap_stiffness=0.0).state_matrices(fold.U)[0])
+    w = 2 * np.pi * fold.orbit.frequency_hz
+    assert np.min(np.abs(lam - 1j * w)) > 1e-2 * w
+    weight = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
+              "grazing": 0}
+    for k in range(1, len(br.orbits)):
+        n = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1)) for o in br.orbits[k - 1:k + 1]]
+        w_k = sum(weight[b.type] for b in br.bifurcations if b.index == k)
+        assert abs(n[1] - n[0]) <= w_k and (w_k - abs(n[1] - n[0])) % 2 == 0

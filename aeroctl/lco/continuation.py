@@ -63,6 +63,7 @@ __all__ = ["OrbitBranch", "continue_orbit"]
 
 _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by less than this [half-gaps]
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
+_NEUTRAL = 1e-3  # relative distance of a neutral eigenvalue from i 2 pi f at the grazing end point
 _END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
@@ -366,10 +367,11 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         if o_new.edge_margins.max() < _END_MARGIN * prob.hinge.half_width:
             reason = ENDPOINT
             break
-    near = _END_NEAR * prob.hinge.half_width  # a "fold" that barely reaches the stops is the grazing end point,
-    bif = [replace(b, type="grazing") if b.type == "fold" and b.orbit.edge_margins.max() < near else b for b in bif]
-    # and a multiplier +1 there is the neutral family of linear oscillations the branch ends on, not a branch point
-    bif = [b for b in bif if not (b.type == "branch-point" and b.orbit.edge_margins.max() < near)]
+    ends = {id(b) for b in bif if b.type in ("fold", "branch-point") and _at_end_point(prob, b.orbit)}
+    # a "fold" at the grazing end point is that end, and a multiplier +1 there is the neutral family of
+    # linear oscillations the branch ends on, not a branch point
+    bif = [replace(b, type="grazing") if id(b) in ends and b.type == "fold" else b for b in bif
+           if not (id(b) in ends and b.type == "branch-point")]
     folds = [b.orbit for b in bif if b.type == "fold"]
     bif = [b for b in bif if not (b.type == "branch-point" and any(_same(b.orbit, f) for f in folds))]
     return (orbits, bif, its), reason
@@ -379,6 +381,18 @@ def _end_point(prob, o):
     """The end point ``o`` is, where a trace can go no further: ENDPOINT (the orbit touches the stops only),
     IN_STOP (it touches the gap only, from a stop), or None."""
     return ENDPOINT if _only_touches(prob, o) else IN_STOP if _only_in_stop(prob, o) else None
+
+
+def _at_end_point(prob, o) -> bool:
+    """Whether ``o`` is the grazing end point: it barely reaches the stops (every turning point within
+    ``_END_NEAR`` of an edge) and is the free-flap plant's neutral oscillation (an eigenvalue on the
+    imaginary axis at its frequency, to ``_NEUTRAL``); elsewhere a fold of such small cycles is a fold."""
+    if not o.edge_margins.max() < _END_NEAR * prob.hinge.half_width:
+        return False
+    lam = np.linalg.eigvals(prob.segments.model.state_matrices(o.U)[0])
+    w = 2 * np.pi * o.frequency_hz
+    k = int(np.argmin(np.abs(lam.imag - w)))
+    return bool(abs(lam[k].imag / w - 1) < _NEUTRAL and abs(lam[k].real) < _NEUTRAL * w)
 
 
 def _predict(v, t, ds, v_prev, v_prev2):
