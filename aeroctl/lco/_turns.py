@@ -9,6 +9,8 @@ Helpers of :mod:`aeroctl.lco.continuation` (see ``designs/lco.md``, *Ends*):
   secant (:func:`_retraces`): where a turning point of beta reaches the
   section's edge, its up and down crossings merge and the unknowns run on
   while the cycles go back;
+- the events of a trace are **tidied** where a fold is an end point, a turn at
+  a grazing, or the same +1 multiplier as a branch point (:func:`_tidy_events`);
 - there the orbit is **shot again from another crossing**, of its own edge
   away from that turning point or of the other edge (:func:`_other_section`),
   and followed on the way that does not go back (:func:`_onward`).
@@ -16,9 +18,12 @@ Helpers of :mod:`aeroctl.lco.continuation` (see ``designs/lco.md``, *Ends*):
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from aeroctl.freeplay import IB, IBD
+from aeroctl.lco.bifurcations import _GRAZE
 from aeroctl.lco.shooting import _N_SAMPLES, PeriodicOrbit, ShootingError, section_edge, shoot
 from aeroctl.lco.signals import poincare_crossings
 
@@ -26,6 +31,8 @@ _END_NEAR = 0.05  # a reversal this close to the edges is the branch's end point
 # to the section's edge) the orbit leaving its section [half-gaps]
 _HOME = 0.25  # a step whose chord passes this close to the start (over the step's length) closes a loop
 _REVERSED = -0.95  # cosine between two steps (by what the orbits are, :func:`_key`) below which one reverses
+_NEUTRAL = 1e-3  # relative distance of the free-flap plant's neutral eigenvalue from i 2 pi f at an end point
+_NOT_ONE = 1e-3  # a fold located at a grazing with no multiplier this close to +1 is the grazing's turn [-]
 _AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the start
 _RECENT = 6  # the points whose steps set each measure's unit in a retrace test (:func:`_retraces`)
 _ON_TRACE = 0.02  # a step ending this close (over its length) to the points traced is back on their cycles
@@ -232,3 +239,58 @@ def _sharpest_turn(keys) -> int:
     d = np.diff(np.asarray(keys), axis=0)
     n = np.maximum(np.linalg.norm(d, axis=1), 1e-300)
     return int(np.argmin((d[1:] * d[:-1]).sum(axis=1) / (n[1:] * n[:-1]))) + 1
+
+
+def _tidy_events(prob, bif: list) -> list:
+    """The events of one trace as reported, from those :func:`events_between` found step by step.
+
+    - A fold at the grazing end point is that end (the trace overshooting it reverses its secant): reported
+      as a grazing; a multiplier +1 there, the neutral family of linear oscillations the branch ends on, is
+      no branch point. The end point is the free-flap plant's neutral oscillation (:func:`_at_end_point`).
+    - A fold located on a grazing (a turning point of beta on an edge, within ``_GRAZE``) with no
+      multiplier within ``_NOT_ONE`` of +1 is the branch turning at the grazing (the flow's derivative is
+      continuous there, its curvature is not: a nonsmooth fold), reported as a grazing unless one is
+      located there already (to 1e-6 in airspeed).
+    - A branch point that is a fold's multiplier +1 (the same orbit, or a sign change not located in a step
+      with a located fold) is dropped.
+
+    Parameters
+    ----------
+    prob : object
+        The continuation problem (:mod:`aeroctl.lco.continuation`): ``hinge`` and ``segments``.
+    bif : list of BifurcationPoint
+        The events of the trace, in order.
+    """
+    ends = {id(b) for b in bif if b.type in ("fold", "branch-point") and _at_end_point(prob, b.orbit)}
+    bif = [_as_grazing(b) if id(b) in ends and b.type == "fold" else b for b in bif
+           if not (id(b) in ends and b.type == "branch-point")]
+    grazed = [b.U for b in bif if b.type == "grazing"]
+    turns = {id(b) for b in bif if b.type == "fold" and b.located and abs(b.multiplier - 1.0) > _NOT_ONE and
+             b.orbit.edge_margins.size and np.abs(b.orbit.edge_margins).min() < _GRAZE * prob.hinge.half_width}
+    bif = [_as_grazing(b) if id(b) in turns else b for b in bif
+           if not (id(b) in turns and any(abs(U - b.U) < 1e-6 * b.U for U in grazed))]
+    folds = [b for b in bif if b.type == "fold"]
+    return [b for b in bif if not (b.type == "branch-point" and any(
+        _same(b.orbit, f.orbit) or (not b.located and f.located and f.index == b.index) for f in folds))]
+
+
+def _as_grazing(b):
+    """The event ``b`` reported as a grazing (no critical multiplier)."""
+    return replace(b, type="grazing", multiplier=complex(np.nan))
+
+
+def _at_end_point(prob, o: PeriodicOrbit) -> bool:
+    """Whether ``o`` is the grazing end point: it barely reaches the stops (every turning point within
+    ``_END_NEAR`` of an edge) and is the free-flap plant's neutral oscillation (an eigenvalue on the
+    imaginary axis at its frequency, to ``_NEUTRAL``); elsewhere a fold of such small cycles is a fold."""
+    if not o.edge_margins.max() < _END_NEAR * prob.hinge.half_width:
+        return False
+    lam = np.linalg.eigvals(prob.segments.model.state_matrices(o.U)[0])
+    w = 2 * np.pi * o.frequency_hz
+    k = int(np.argmin(np.abs(lam.imag - w)))
+    return bool(abs(lam[k].imag / w - 1) < _NEUTRAL and abs(lam[k].real) < _NEUTRAL * w)
+
+
+def _same(a: PeriodicOrbit, b: PeriodicOrbit, rtol: float = 1e-6) -> bool:
+    """The same orbit (a +1 multiplier found from both sides of a fold)."""
+    return abs(a.U - b.U) <= rtol * a.U and abs(a.period_s - b.period_s) <= rtol * a.period_s

@@ -42,7 +42,6 @@ from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
 from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, means
 from aeroctl.lco._turns import (
     _AWAY,
-    _END_NEAR,
     _home,
     _homes,
     _key,
@@ -53,7 +52,9 @@ from aeroctl.lco._turns import (
     _other_section,
     _retraces,
     _revisits,
+    _same,
     _sharpest_turn,
+    _tidy_events,
 )
 from aeroctl.lco.bifurcations import events_between
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
@@ -63,7 +64,6 @@ __all__ = ["OrbitBranch", "continue_orbit"]
 
 _END_MARGIN = 1e-4  # a branch ends where its orbit reaches beyond the edges by less than this [half-gaps]
 _NEARSYMMETRIC = 0.05  # |mean| / rms below which a sign flip of all means is a pass through a pitchfork
-_NEUTRAL = 1e-3  # relative distance of a neutral eigenvalue from i 2 pi f at the grazing end point
 _END_DS = 1e-3  # steps are halved down to this where they pass through an end of the branch [-]
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
@@ -236,6 +236,8 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     orbits = lo[0][::-1] + hi[0][1:]
     bif = [replace(b, index=n_lo - b.index) for b in lo[1][::-1]] + \
           [replace(b, index=n_lo - 1 + b.index) for b in hi[1]]
+    bif = [b for i, b in enumerate(bif) if not any(  # one event found from both sides of a change of section
+        c.type == b.type and _same(c.orbit, b.orbit) for c in bif[:i])]
     its = np.array(lo[2][::-1] + hi[2][1:], dtype=int)
     return OrbitBranch(hinge=hinge, orbits=orbits, bifurcations=bif, iterations=its,
                        end_reasons=(reasons.get(-1, "start"), reasons.get(1, "start")), start_index=n_lo - 1,
@@ -367,13 +369,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         if o_new.edge_margins.max() < _END_MARGIN * prob.hinge.half_width:
             reason = ENDPOINT
             break
-    ends = {id(b) for b in bif if b.type in ("fold", "branch-point") and _at_end_point(prob, b.orbit)}
-    # a "fold" at the grazing end point is that end, and a multiplier +1 there is the neutral family of
-    # linear oscillations the branch ends on, not a branch point
-    bif = [replace(b, type="grazing") if id(b) in ends and b.type == "fold" else b for b in bif
-           if not (id(b) in ends and b.type == "branch-point")]
-    folds = [b.orbit for b in bif if b.type == "fold"]
-    bif = [b for b in bif if not (b.type == "branch-point" and any(_same(b.orbit, f) for f in folds))]
+    bif = _tidy_events(prob, bif)
     return (orbits, bif, its), reason
 
 
@@ -381,18 +377,6 @@ def _end_point(prob, o):
     """The end point ``o`` is, where a trace can go no further: ENDPOINT (the orbit touches the stops only),
     IN_STOP (it touches the gap only, from a stop), or None."""
     return ENDPOINT if _only_touches(prob, o) else IN_STOP if _only_in_stop(prob, o) else None
-
-
-def _at_end_point(prob, o) -> bool:
-    """Whether ``o`` is the grazing end point: it barely reaches the stops (every turning point within
-    ``_END_NEAR`` of an edge) and is the free-flap plant's neutral oscillation (an eigenvalue on the
-    imaginary axis at its frequency, to ``_NEUTRAL``); elsewhere a fold of such small cycles is a fold."""
-    if not o.edge_margins.max() < _END_NEAR * prob.hinge.half_width:
-        return False
-    lam = np.linalg.eigvals(prob.segments.model.state_matrices(o.U)[0])
-    w = 2 * np.pi * o.frequency_hz
-    k = int(np.argmin(np.abs(lam.imag - w)))
-    return bool(abs(lam[k].imag / w - 1) < _NEUTRAL and abs(lam[k].real) < _NEUTRAL * w)
 
 
 def _predict(v, t, ds, v_prev, v_prev2):
@@ -406,8 +390,3 @@ def _predict(v, t, ds, v_prev, v_prev2):
     w1 = ds * (ds - s2) / (s1 * (s1 - s2))
     w2 = ds * (ds - s1) / (s2 * (s2 - s1))
     return v + w1 * (v_prev - v) + w2 * (v_prev2 - v)  # Lagrange at s = ds through (0, v), (s1, v1), (s2, v2)
-
-
-def _same(a: PeriodicOrbit, b: PeriodicOrbit, rtol: float = 1e-6) -> bool:
-    """The same orbit (a +1 multiplier found from both sides of a fold)."""
-    return abs(a.U - b.U) <= rtol * a.U and abs(a.period_s - b.period_s) <= rtol * a.period_s
