@@ -330,12 +330,13 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 orbits, its, reason = orbits[:turn + 1], its[:turn + 1], TURNED
                 bif = [b for b in bif if b.index <= turn]
                 break
-        back_on, met = (0, False) if reason == CLOSED else _revisits(keys, _key(o_new), own, other)
+        k_new = _key(o_new)
+        back_on, met = (0, False) if reason == CLOSED else _revisits(keys, k_new, own, other)
         if back_on > 0 or met:  # on cycles traced already: round a loop, or onto the other direction's trace
             reason = LOOPED
             break
         if back_on < 0:  # against them: a retrace unseen, from the sharpest turn on (by what the orbits are)
-            turn = _sharpest_turn(keys + [_key(o_new)]) if len(keys) > 1 else 0  # (first step: back at once)
+            turn = _sharpest_turn(keys + [k_new]) if len(keys) > 1 else 0  # (first step: back at once)
             orbits, its, keys = orbits[:turn + 1], its[:turn + 1], keys[:turn + 1]
             bif = [b for b in bif if b.index <= turn]
             reason = _end_point(prob, orbits[-1]) or TURNED
@@ -352,7 +353,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             break
         v_prev, v_prev2 = v, v_prev
         orbits.append(o_new)
-        keys.append(_key(o_new))
+        keys.append(k_new)
         its.append(it)
         v, t = v_new, t_new
         growth = max(o_new.rms[k] / rms_ref[k] for k in rms_ref)
