@@ -184,10 +184,12 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     Returns
     -------
     OrbitBranch
-        Ordered by increasing arclength from the ``-1`` end to the ``+1`` end. A closed branch (both end
-        reasons "closed loop") ends on the start's cycle, traced the ``-1`` way. Where an orbit stops
-        reaching the stop its section lies on, the branch goes on shot on the other edge's section (each
-        orbit's ``section`` says which).
+        Ordered by increasing arclength from the ``-1`` end to the ``+1`` end. A closed branch (end
+        reasons "closed loop: ...") ends on the start's cycle, traced the ``-1`` way, or, where its cycles
+        come back at other crossings of the section, where a trace comes onto cycles already traced (each
+        cycle once). Where an orbit stops reaching the stop its section lies on, or its start crossing
+        merges with the next, the branch goes on shot from another crossing, on the same or the other
+        edge's section (each orbit's ``section`` says which).
     """
     if not isinstance(start, PeriodicOrbit):
         raise TypeError(f"start must be a PeriodicOrbit, got {type(start).__name__}")
