@@ -547,24 +547,33 @@ def test_a_fold_of_cycles_that_barely_reach_a_stop_is_a_fold_not_the_end_point(r
 
 
 @pytest.mark.slow
-def test_a_branch_turning_at_a_grazing_reports_the_grazing_not_a_fold(rom4, U_f):
-    """Preloaded gap (0.358 .. 3.154 deg), seeds 0.3415 and 0.5801 U_f, period-doubling branches switched: one
-    branch turns in airspeed exactly where a turning point of beta reaches the lower edge (0.3208 U_f). No
-    multiplier passes +1 there (1.23 at the turn: the flow's derivative is continuous at a grazing, its
-    curvature is not), but the turn was reported as a fold; and where a fold and an unlocated sign change
-    of det(M - I) fell in one step, the latter was reported as a branch point too. Now every fold has a
-    multiplier +1 (to 1e-3), the turn is a grazing (a turning point on the edge to 1e-5 half-gaps), and on
-    every step of every branch the change in the number of multipliers outside the circle is one its
-    events account for."""
+def test_a_fold_reported_at_a_grazing_without_a_multiplier_one_is_the_grazing(rom4, U_f):
+    """Preloaded gap (0.358 .. 3.154 deg), seeds 8.26306 and 14.03899 m/s, period-doubling branches switched:
+    near 0.3208 U_f a turning point of beta reaches the lower edge and the start's section crossing merges
+    with the next. The unknowns' secant turned there while no multiplier passed +1 (1.23), and that was
+    reported as a fold; and where a fold and an unlocated sign change of det(M - I) fell in one step, the
+    latter was reported as a branch point too. Now every fold has a multiplier +1 (to 1e-3); near 0.3208
+    U_f there is a grazing, on the exact plant a turning point of beta on the lower edge (to 1e-4
+    half-gaps), and the points either side of it have no multiplier within 1e-2 of +1 (no fold of cycles
+    there); and on every step of every branch the change in the number of multipliers outside the circle
+    is one its events account for."""
     hinge = FreeplayHinge(0.006254582332168209, 0.0550472966788374)
-    found = trace_branches(rom4, hinge, [0.34146 * U_f, 0.58014 * U_f], 0.1 * U_f, 1.05 * U_f, t_settle=20.0,
-                           switch=1)
+    found = trace_branches(rom4, hinge, [8.263062118084285, 14.038994752733908], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0, switch=1)
     weight = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
               "grazing": 0}
     events = [b for br in found.branches for b in br.bifurcations]
     assert all(abs(b.multiplier - 1.0) < 1e-3 for b in events if b.type == "fold" and b.located)
-    turn = [b for b in events if b.type == "grazing" and abs(b.U / U_f - 0.32082) < 1e-4]
-    assert turn and np.abs(turn[0].orbit.edge_margins).min() < 1e-5 * hinge.half_width
+    near = [(br, b) for br in found.branches for b in br.bifurcations if abs(b.U / U_f - 0.32082) < 1e-4]
+    assert near and all(b.type == "grazing" for _, b in near)
+    br, graze = near[0]
+    run = FreeplayPlant(rom4, graze.U, hinge).simulate(graze.orbit.x0, graze.orbit.period_s,
+                                                       graze.orbit.period_s / 20000)
+    beta = np.concatenate([run.x[2][-3:-1], run.x[2], run.x[2][1:3]])  # one period, wrapped at x0
+    ext = np.flatnonzero(np.diff(np.sign(np.diff(beta))) != 0) + 1  # sampled turning points of beta
+    assert np.abs(beta[ext] - hinge.delta_lo).min() < 1e-4 * hinge.half_width
+    for o in br.orbits[graze.index - 1:graze.index + 1]:
+        assert np.abs(o.map_multipliers - 1.0).min() > 1e-2
     for br in found.branches:
         for k in range(1, len(br.orbits)):
             n = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1)) for o in br.orbits[k - 1:k + 1]]

@@ -74,9 +74,17 @@ def _turns_onto(K, key_new) -> bool:
     back, step = K[-1] - K[-2], key_new - K[-1]
     if not float(back @ step) < _REVERSED * np.linalg.norm(back) * np.linalg.norm(step):
         return False
-    a, ab = K[:-1], np.diff(K, axis=0)
-    w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
-    return bool(np.linalg.norm(a + w[:, None] * ab - key_new, axis=1).min() < _HOME * np.linalg.norm(step))
+    return _to_polyline(K, key_new)[0] < _HOME * np.linalg.norm(step)
+
+
+def _to_polyline(L, p) -> tuple:
+    """``(distance, j)``: how far the point ``p`` lies from the polyline through the rows of ``L`` (at least
+    two), and the segment ``j`` (from row ``j`` to ``j + 1``) nearest to it."""
+    a, ab = L[:-1], np.diff(L, axis=0)
+    w = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+    d = np.linalg.norm(a + w[:, None] * ab - p, axis=1)
+    j = int(np.argmin(d))
+    return float(d[j]), j
 
 
 def _revisits(keys, key_new, own=(), other=()) -> tuple:
@@ -96,12 +104,9 @@ def _revisits(keys, key_new, own=(), other=()) -> tuple:
         if len(L) < 2:
             continue
         L = np.asarray(L)
-        a, ab = L[:-1], np.diff(L, axis=0)
-        w = np.clip(((key_new - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
-        d = np.linalg.norm(a + w[:, None] * ab - key_new, axis=1)
-        j = int(np.argmin(d))
-        if d[j] < best:
-            best, way, on_other = d[j], 1 if float(ab[j] @ step) > 0 else -1, theirs
+        d, j = _to_polyline(L, key_new)
+        if d < best:
+            best, way, on_other = d, 1 if float((L[j + 1] - L[j]) @ step) > 0 else -1, theirs
     return way, on_other
 
 
@@ -213,25 +218,21 @@ def _home(prob, homes, v, v_new, away):
     return None
 
 
-def _only_touches(prob, o: PeriodicOrbit) -> bool:
-    """Whether the orbit enters no stop by more than ``_END_NEAR`` of the half gap: the end point of a branch
-    born from the linear oscillation inside the gap. All its turning points lie near the edges on a symmetric
-    gap (``edge_margins``); on an asymmetric one the far turning point lies inside the gap, so the depths are
+def _touching(prob, o: PeriodicOrbit):
+    """Which end point ``o`` is, if any: "stops" where it enters no stop by more than ``_END_NEAR`` of the half
+    gap (the end of a branch born from the linear oscillation inside the gap), "gap" where it stays in one
+    stop and reaches into the gap by less than that (born from the linear oscillation of the plant with its
+    flap spring, neutral only at that plant's flutter speed: a preload puts the stop's equilibrium inside
+    it), else None. All turning points of the first lie near the edges on a symmetric gap
+    (``edge_margins``); on an asymmetric one the far turning point lies inside the gap, so the depths are
     taken from one period on the exact plant."""
-    near = _END_NEAR * prob.hinge.half_width
+    near, lo, hi = _END_NEAR * prob.hinge.half_width, prob.hinge.delta_lo, prob.hinge.delta_hi
     if o.edge_margins.max() < near:
-        return True
+        return "stops"
     beta = _one_period(prob, o).x[IB]
-    return max(beta.max() - prob.hinge.delta_hi, prob.hinge.delta_lo - beta.min()) < near
-
-
-def _only_in_stop(prob, o: PeriodicOrbit) -> bool:
-    """Whether the orbit stays in one stop and reaches into the gap by less than ``_END_NEAR`` of the half
-    gap: the end point of a branch born from the linear oscillation of the plant with its flap spring,
-    which is neutral only at that plant's flutter speed (a preload puts the stop's equilibrium inside it)."""
-    near = _END_NEAR * prob.hinge.half_width
-    beta = _one_period(prob, o).x[IB]
-    return bool(beta.max() - prob.hinge.delta_lo < near or prob.hinge.delta_hi - beta.min() < near)
+    if max(beta.max() - hi, lo - beta.min()) < near:
+        return "stops"
+    return "gap" if beta.max() - lo < near or hi - beta.min() < near else None
 
 
 def _sharpest_turn(keys) -> int:
@@ -248,9 +249,9 @@ def _tidy_events(prob, bif: list) -> list:
       as a grazing; a multiplier +1 there, the neutral family of linear oscillations the branch ends on, is
       no branch point. The end point is the free-flap plant's neutral oscillation (:func:`_at_end_point`).
     - A fold located on a grazing (a turning point of beta on an edge, within ``_GRAZE``) with no
-      multiplier within ``_NOT_ONE`` of +1 is the branch turning at the grazing (the flow's derivative is
-      continuous there, its curvature is not: a nonsmooth fold), reported as a grazing unless one is
-      located there already (to 1e-6 in airspeed).
+      multiplier within ``_NOT_ONE`` of +1 is no fold of cycles: there the start's section crossing can
+      merge with the next, and the unknowns' secant turns while the cycles do not. It is reported as a
+      grazing, unless one is located there already (to 1e-6 in airspeed).
     - A branch point that is a fold's multiplier +1 (the same orbit, or a sign change not located in a step
       with a located fold) is dropped.
 

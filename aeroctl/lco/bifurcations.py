@@ -385,4 +385,3 @@ def _critical(o, target):
         mu = mu[np.abs(mu.imag) > _REAL]
     dist = np.abs(np.abs(mu) - 1.0) if target is None else np.abs(mu - target)
     return complex(mu[np.argmin(dist)])
-

@@ -45,8 +45,6 @@ from aeroctl.lco._turns import (
     _home,
     _homes,
     _key,
-    _only_in_stop,
-    _only_touches,
     _onward,
     _oriented,
     _other_section,
@@ -55,6 +53,7 @@ from aeroctl.lco._turns import (
     _same,
     _sharpest_turn,
     _tidy_events,
+    _touching,
 )
 from aeroctl.lco.bifurcations import events_between
 from aeroctl.lco.shooting import PeriodicOrbit, ShootingError, _orbit_scale
@@ -68,7 +67,7 @@ _END_DS = 1e-3  # steps are halved down to this where they pass through an end o
 _HALVED = 0.25  # |x(T/2) - x0| (scaled) below which its sign flip is a pass through a period-doubling point
 _TWICE = 1e-6  # |x(T/2) - x0| (scaled) below which the orbit is one of half the period, flown twice
 CLOSED = "closed loop: the branch returns to its start (an isola)"
-LOOPED = "closed loop: the branch comes back onto cycles it traced (at other crossings of its section)"
+LOOPED = "closed loop: the branch comes back onto cycles it traced"
 TURNED = "branch turned back"
 ENDPOINT = "end point: the orbit touches the stops only tangentially (linear free-flap oscillation)"
 IN_STOP = "end point: the orbit touches the gap only tangentially from a stop (linear flutter oscillation)"
@@ -339,7 +338,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             break
         if back_on < 0:  # against them: a retrace unseen, from the sharpest turn on (by what the orbits are)
             turn = _sharpest_turn(keys + [k_new]) if len(keys) > 1 else 0  # (first step: back at once)
-            orbits, its, keys = orbits[:turn + 1], its[:turn + 1], keys[:turn + 1]
+            orbits, its = orbits[:turn + 1], its[:turn + 1]
             bif = [b for b in bif if b.index <= turn]
             reason = _end_point(prob, orbits[-1]) or TURNED
             break
@@ -378,8 +377,8 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
 
 def _end_point(prob, o):
     """The end point ``o`` is, where a trace can go no further: ENDPOINT (the orbit touches the stops only),
-    IN_STOP (it touches the gap only, from a stop), or None."""
-    return ENDPOINT if _only_touches(prob, o) else IN_STOP if _only_in_stop(prob, o) else None
+    IN_STOP (it touches the gap only, from a stop), or None (:func:`aeroctl.lco._turns._touching`)."""
+    return {"stops": ENDPOINT, "gap": IN_STOP}.get(_touching(prob, o))
 
 
 def _predict(v, t, ds, v_prev, v_prev2):
