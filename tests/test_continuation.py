@@ -579,3 +579,63 @@ def test_a_fold_reported_at_a_grazing_without_a_multiplier_one_is_the_grazing(ro
             n = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1)) for o in br.orbits[k - 1:k + 1]]
             w_k = sum(weight[b.type] for b in br.bifurcations if b.index == k)
             assert abs(n[1] - n[0]) <= w_k and (w_k - abs(n[1] - n[0])) % 2 == 0
+
+
+@pytest.mark.slow
+def test_a_step_across_a_fold_at_a_grazing_goes_on_from_the_orbit_s_own_sequence(rom4, U_f):
+    """Asymmetric gap (-0.815 .. +0.297 deg), seeds 10.5889 and 10.8233 m/s, period-doubling branches
+    switched: on the branch born at 0.4842 U_f one step crossed a grazing and a fold of cycles together
+    near 0.98719 U_f (4 edge crossings per period before, 6 after). Locating the two events left the
+    corrector on a switching sequence of theirs, on which Newton failed however short the step, and the
+    branch ended "step size fell below ds_min" at 0.9834 U_f. Now it goes on along the 6-crossing cycles:
+    on the exact plant, cycles with 4 and with 6 crossings coexist near 0.983 U_f and close up after one
+    period; the fold has a multiplier +1 (to 1e-3); and the branch reaches the next fold near 0.9673 U_f,
+    again a multiplier +1."""
+    hinge = FreeplayHinge(-0.014215824254647753, 0.00518858233702954)
+    found = trace_branches(rom4, hinge, [10.588897436768562, 10.823264654125877], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0, switch=1)
+    assert not any("ds_min" in r for br in found.branches for r in br.end_reasons)
+    (br,) = [br for br in found.branches if any(b.type == "fold" and abs(b.U / U_f - 0.98719) < 1e-4
+                                                 for b in br.bifurcations)]
+    folds = [b for b in br.bifurcations if b.type == "fold" and 0.96 < b.U / U_f < 0.99]
+    assert any(abs(b.U / U_f - 0.9673) < 1e-3 for b in folds)
+    assert all(abs(b.multiplier - 1.0) < 1e-3 for b in folds)
+    counts = set()
+    for o in br.orbits:
+        if abs(o.U / U_f - 0.983) < 1e-3:
+            x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
+            assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
+            counts.add(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+    assert {4, 6} <= counts
+
+
+@pytest.mark.slow
+def test_a_fold_in_the_square_root_region_of_a_grazing_is_reported_once_beside_it(rom4):
+    """Preloaded gap (0.403 .. 4.551 deg), seeds 7.55536 and 12.35478 m/s over 2.41993 .. 25.40924 m/s, the
+    audit's period-doubling branches switched: near 0.312781 U_f a turning point of beta passes the lower
+    edge between two samples of the orbit, and the branch turns back within that step. The count of edge
+    crossings came from the samples and missed the short excursion, so no grazing was looked for where
+    the margin changed sign; the sign change of det(M - I) there was reported as a branch point. Next to
+    a grazing the multipliers move as the square root of the distance to it, and the fold's multiplier +1
+    is too steep to locate: now the grazing is reported in its step, the fold beside it, and no branch
+    point. On the exact plant the orbits either side of the grazing have 6 and 4 edge crossings per
+    period, and, re-shot there, det(M - I) of opposite signs."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge(0.007037939413199544, 0.07942547285510657)
+    found = trace_branches(rom4, hinge, [7.555361737185069, 12.35478348072043], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0, switch=1)
+    near = [(br, b) for br in found.branches for b in br.bifurcations
+            if b.type == "grazing" and abs(b.U / U_f - 0.312781) < 1e-5]
+    assert near
+    br, graze = near[0]
+    k = graze.index
+    sides = br.orbits[k - 1], br.orbits[k]
+    assert sorted(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi)
+                  for o in sides) == [4, 6]
+    det = [np.prod(shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section).map_multipliers
+                   - 1.0).real for o in sides]
+    assert det[0] * det[1] < 0
+    beside = [b for b in br.bifurcations if abs(b.index - k) <= 1 and b is not graze]
+    assert [b.type for b in beside] == ["fold"]
+    U = br.U[k - 2:k + 2]
+    assert np.any(np.diff(np.sign(np.diff(U))) != 0)  # the branch turns back in airspeed there

@@ -11,6 +11,7 @@ from aeroctl.freeplay import IB, IBD, FreeplayHinge, FreeplayPlant, edge_initial
 from aeroctl.lco import cycle_rms, floquet_multipliers, poincare_crossings
 from aeroctl.lco.branches import seed_orbit
 from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
+from aeroctl.lco.signals import sampled_signals
 
 GAP = FreeplayHinge.from_deg(2.12)
 DOF = {"h": (0, 3), "alpha": (1, 4), "beta": (IB, IBD)}
@@ -167,3 +168,23 @@ def test_a_seed_shoots_on_the_other_edge_where_its_own_fails(rom4):
     assert o.section == "lower"
     peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 100).x[:6]).max(axis=1)
     assert np.abs((plant.transition(o.x0, o.period_s)[0][:6] - o.x0[:6]) / peak).max() < 1e-8
+
+
+
+@pytest.mark.parametrize("m, expected", [(1e-8, 4), (-1e-8, 2)])
+def test_edge_crossings_count_a_short_excursion_between_samples(m, expected):
+    """beta = m + cos(2 pi (t - t_p)) over a unit period, edges at -0.5 and 1: the trough crosses the lower
+    edge twice per period, and the peak (1 + m) the upper edge twice for any m > 0. With m = 1e-8 and the
+    peak between two of 400 samples, no sample lies past the upper edge (the excursion lasts 3e-5 of the
+    period, the samples are 2.5e-3 apart); the count, read from the turning points, has those crossings
+    (as the margin of the peak does), and m = -1e-8 has none."""
+    t = np.linspace(0.0, 1.0, 401)
+    phase = 2 * np.pi * (t - (0.5 + 0.5 / 400))
+    X = np.zeros((IBD + 1, t.size))
+    X[IB], X[IBD] = m + np.cos(phase), -2 * np.pi * np.sin(phase)
+    acc = -(2 * np.pi) ** 2 * np.cos(phase)
+    assert np.all(X[IB] < 1.0)  # no sample past the upper edge
+    _, _, margins, n_switches = sampled_signals(t, X, acc, FreeplayHinge(-0.5, 1.0), 1.0)
+    assert n_switches == expected
+    peak = margins[np.argmin(np.abs(margins))]  # (the trough's is 0.5 - m past the lower edge)
+    assert np.sign(peak) == np.sign(m) and abs(peak - m) < 1e-9

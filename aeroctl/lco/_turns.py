@@ -252,8 +252,10 @@ def _tidy_events(prob, bif: list) -> list:
       multiplier within ``_NOT_ONE`` of +1 is no fold of cycles: there the start's section crossing can
       merge with the next, and the unknowns' secant turns while the cycles do not. It is reported as a
       grazing, unless one is located there already (to 1e-6 in airspeed).
-    - A branch point that is a fold's multiplier +1 (the same orbit, or a sign change not located in a step
-      with a located fold) is dropped.
+    - A branch point that is a fold's multiplier +1 is dropped: the same orbit, a sign change not located
+      in a step with a located fold, or one not located in the step of a fold not located or next to it.
+      (Next to a grazing the multipliers move as the square root of the distance to it, and a fold there
+      can be too steep to locate: det(M - I) changes sign in one step, the secant's airspeed in the next.)
 
     Parameters
     ----------
@@ -272,7 +274,9 @@ def _tidy_events(prob, bif: list) -> list:
            if not (id(b) in turns and any(abs(U - b.U) < 1e-6 * b.U for U in grazed))]
     folds = [b for b in bif if b.type == "fold"]
     return [b for b in bif if not (b.type == "branch-point" and any(
-        _same(b.orbit, f.orbit) or (not b.located and f.located and f.index == b.index) for f in folds))]
+        _same(b.orbit, f.orbit) or not b.located and (f.located and f.index == b.index or
+                                                       not f.located and abs(f.index - b.index) <= 1)
+        for f in folds))]
 
 
 def _as_grazing(b):

@@ -11,10 +11,12 @@ corrected points along the arclength and located by safeguarded inverse interpol
   ``prod (mu_i mu_j - 1)`` (a complex pair through the unit circle:
   Neimark-Sacker, a torus; kept only if the located pair is complex and
   on the circle) and ``det(M - I)`` without a fold (a branch point);
-- grazing: where the number of edge crossings per period changes, the
-  signed distance to its edge of the turning point of beta nearest to one
-  (``PeriodicOrbit.edge_margins``); kept only if that turning point then
-  lies on the edge.
+- grazing: where the number of edge crossings per period changes (a
+  turning point of beta passes an edge), the signed distance to its edge
+  of the turning point of beta nearest to one
+  (``PeriodicOrbit.edge_margins``); where no corrected point puts that
+  turning point on the edge (a sharp bend of the branch), reported
+  unlocated at the point after the step.
 """
 
 from __future__ import annotations
@@ -238,7 +240,8 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     list of BifurcationPoint
         With ``index`` -1 for a point between the previous point and ``a``, else 0; ``located`` False
         (at ``b``) for a fold or a multiplier through +-1 (or a pair through the circle) whose test changed
-        sign but whose root no corrected point reached.
+        sign but whose root no corrected point reached, or a grazing (the count of edge crossings per
+        period changed) that no corrected point put on the edge.
     """
     fold = t_a[-1] * t_b[-1] < 0
     ta, tb = _orbit_tests(a), _orbit_tests(b)
@@ -372,9 +375,12 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
             m = ends[s].edge_margins if s in ends else prob.orbit(*at(s)).edge_margins
             return float(m[np.argmin(np.abs(m))]) if m.size else math.inf
 
-        located(h, "grazing", detected=False)  # (a sign change may be a jump between turning points)
-        if out and out[-1].type == "grazing" and np.abs(out[-1].orbit.edge_margins).min() > _GRAZE * prob.edge_scale:
-            out.pop()  # the sign change was a jump between turning points, not one touching an edge
+        located(h, "grazing")  # (the count changed: a turning point of beta passed an edge in this step)
+        if out and out[-1].type == "grazing" and out[-1].located and \
+                np.abs(out[-1].orbit.edge_margins).min() > _GRAZE * prob.edge_scale:
+            # the root put no turning point on an edge (the branch bends sharply there, and the corrected
+            # points jump across the bend): reported at b, unlocated
+            out[-1] = BifurcationPoint(type="grazing", orbit=b, multiplier=complex(math.nan), index=0, located=False)
     return out
 
 

@@ -265,17 +265,25 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
     rms_ref = dict(start.rms)
     d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
+    seq_v, ds_failed = prob.seq, None  # the sequence v was corrected on; the first failed step from v
     while len(orbits) <= max_points:
         try:
             v_new, x_end, Phi, it = prob.correct(_predict(v, t, ds, v_prev, v_prev2), t, v, ds, tol, 8)
             t_new = (v_new - v) / np.linalg.norm(v_new - v)  # secant: the next predictor and the fold test
             o_new = prob.orbit(v_new, x_end, Phi, it)
         except (ShootingError, np.linalg.LinAlgError):
+            ds_failed = ds if ds_failed is None else ds_failed
             ds *= 0.5
+            if ds < ds_min and ds_failed > 0 and _regions(prob.seq) != _regions(seq_v):
+                # every step failed from the sequence that locating the events left (the corrector starts
+                # from the sequence at hand): once more, from the first failed step, on v's own
+                prob.seq, ds, ds_failed = seq_v, ds_failed, -1.0
+                continue
             if ds < ds_min:
                 reason = _end_point(prob, orbits[-1]) or "step size fell below ds_min (corrector failed)"
                 break
             continue
+        seq_new, ds_failed = prob.seq, None
         near_end = (not prob.half and np.abs(prob.half_way_difference(v_new)).max() < _HALVED) or \
             (prob.asymmetric and np.abs(means(o_new)).max() < _NEARSYMMETRIC)  # (there the cycles do go back:
         if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or  # half a period on, or mirrored)
@@ -352,7 +360,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             orbits.append(o_new)  # (the start itself, or its cycle from another crossing)
             its.append(it)
             break
-        v_prev, v_prev2 = v, v_prev
+        v_prev, v_prev2, seq_v = v, v_prev, seq_new
         orbits.append(o_new)
         keys.append(k_new)
         its.append(it)
@@ -373,6 +381,11 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             break
     bif = _tidy_events(prob, bif)
     return (orbits, bif, its), reason
+
+
+def _regions(seq):
+    """The regions of a switching sequence ``(regions, durations)``, None for none (the exact plant)."""
+    return None if seq is None else seq[0]
 
 
 def _end_point(prob, o):

@@ -193,9 +193,13 @@ def sampled_signals(t, X, acc, hinge, period_s: float):
     else:
         for name, (i, j) in _DOF.items():
             rms[name], mean[name] = cycle_rms(t, X[i], X[j], 0.0, t_b)
-    _, sgn, b_turn = turning_points(t, X[IB], X[IBD], acc)
+    i, sgn, b_turn = turning_points(t, X[IB], X[IBD], acc)
     lo, hi = hinge.delta_lo, hinge.delta_hi
     margins = -sgn * (b_turn - np.where(np.abs(b_turn - hi) <= np.abs(b_turn - lo), hi, lo))  # to the nearer edge
-    side = np.sign(X[IB, 1:-1] - np.array([[lo], [hi]]))  # x0 itself may sit on an edge: the closing
-    n_switches = int(np.count_nonzero(side != np.roll(side, -1, axis=1)))  # step (last -> first) counts its crossing
+    # beta is monotone between consecutive turning points (round the cycle): it crosses each edge that lies
+    # strictly between their values. Counted so, a short excursion past an edge between two samples counts
+    # (as its margin says), and x0 on an edge (the section) counts once.
+    b_cycle = b_turn[np.argsort(i, kind="stable")]
+    low, high = np.minimum(b_cycle, np.roll(b_cycle, -1)), np.maximum(b_cycle, np.roll(b_cycle, -1))
+    n_switches = int(np.count_nonzero((low < lo) & (lo < high)) + np.count_nonzero((low < hi) & (hi < high)))
     return rms, mean, margins, n_switches
