@@ -639,3 +639,53 @@ def test_a_fold_in_the_square_root_region_of_a_grazing_is_reported_once_beside_i
     assert [b.type for b in beside] == ["fold"]
     U = br.U[k - 2:k + 2]
     assert np.any(np.diff(np.sign(np.diff(U))) != 0)  # the branch turns back in airspeed there
+
+
+@pytest.mark.slow
+def test_a_branch_bent_back_at_a_grazing_goes_on_past_it_after_closing_in(rom4):
+    """Preloaded gap (0.031 .. 1.247 deg), seeds 14.1617 and 20.0069 m/s over 2.41993 .. 25.40924 m/s, the
+    audit's period-doubling branches switched: near 0.184461 U_f a period-doubled branch's orbit stops
+    reaching the upper stop (a grazing, where it leaves its section) and the branch bends sharply there.
+    The steps went past it and back along the cycles that led there, the trace was cut at that turn, and
+    the branch ended "branch turned back" (so did another near 0.99178 U_f). Now the trace closes in on the
+    turn with the shortest steps, and goes on: no branch turns back. Near 0.184461 U_f the branch holds
+    cycles with 4 and with 2 crossings of the edges per period (on the exact plant, where they close up
+    after one period)."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace those branches)
+    hinge = FreeplayHinge(0.0005430437069830648, 0.021758886779325637)
+    found = trace_branches(rom4, hinge, [0.5852110979735543 * U_f, 0.8267564957190505 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    assert not any(r == "branch turned back" for br in found.branches for r in br.end_reasons)
+    counts = set()
+    for br in found.branches:
+        for o in br.orbits:
+            if abs(o.U / U_f - 0.184461) < 2e-5:
+                x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
+                assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
+                counts.add(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+    assert {2, 4} <= counts
+
+
+@pytest.mark.slow
+def test_a_step_held_in_airspeed_past_a_fold_is_taken_again_with_the_airspeed_free(rom4):
+    """Asymmetric gap (-1.658 .. +1.365 deg), seeds 7.88023 and 9.57449 m/s over 2.41993 .. 25.40924 m/s (the
+    audit's): near 0.9693 U_f the branch of 6-crossing cycles is steep enough in airspeed for the corrector
+    to hold the airspeed, and a fold lies just ahead. Held beyond it, there is no such cycle; the corrector
+    found one of 4 crossings instead, on cycles traced earlier, against them, and the branch ended "branch
+    turned back". Now a step that lands on cycles traced, on another switching sequence, is taken once more
+    with the airspeed free: the branch passes the fold (near 0.96844 U_f). Either side of it, re-shot on the
+    exact plant, the cycles have 6 edge crossings per period and the real multiplier nearest +1 lies on
+    opposite sides of 1."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge(-0.02893882801284376, 0.023830211462972803)
+    (br,) = trace_branches(rom4, hinge, [0.325639189444174 * U_f, 0.3956521464757644 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0).branches
+    assert "branch turned back" not in br.end_reasons
+    (fold,) = [b for b in br.bifurcations if b.type == "fold" and abs(b.U / U_f - 0.96844) < 1e-4]
+    near_one = []
+    for o in br.orbits[fold.index - 1:fold.index + 1]:
+        assert _crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi) == 6
+        mu = shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section).map_multipliers
+        real = mu[np.abs(mu.imag) < 1e-9].real
+        near_one.append(real[np.argmin(np.abs(real - 1.0))])
+    assert (near_one[0] - 1.0) * (near_one[1] - 1.0) < 0

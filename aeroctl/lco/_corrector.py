@@ -373,6 +373,11 @@ class Problem:
         return _finish(self.plant(U), x, tau, self.half, self.section, Phi, x_end, it, err)
 
 
+def _regions(seq):
+    """The regions of a switching sequence ``(regions, durations)``, None for none (the exact plant)."""
+    return None if seq is None else seq[0]
+
+
 def means(o: PeriodicOrbit) -> np.ndarray:
     """Means of h, alpha, beta over their RMS: zero on a symmetric orbit of an odd field."""
     return np.array([o.mean[k] / o.rms[k] if o.rms[k] > 0 else 0.0 for k in ("h", "alpha", "beta")])

@@ -235,6 +235,13 @@ def _touching(prob, o: PeriodicOrbit):
     return "gap" if beta.max() - lo < near or hi - beta.min() < near else None
 
 
+def _bent_at_edge(prob, orbits) -> bool:
+    """Whether the last of ``orbits`` (a turn) has a turning point of beta within ``_END_NEAR`` of an edge, the
+    point before it on the same section."""
+    return len(orbits) > 1 and orbits[-2].section == orbits[-1].section and \
+        bool(np.abs(orbits[-1].edge_margins).min() < _END_NEAR * prob.hinge.half_width)
+
+
 def _sharpest_turn(keys) -> int:
     """Index of the point where consecutive steps turn most sharply, by what the orbits are (:func:`_key`)."""
     d = np.diff(np.asarray(keys), axis=0)

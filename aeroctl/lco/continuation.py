@@ -39,9 +39,10 @@ import numpy as np
 
 from aeroctl._validate import check_int, check_positive
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant
-from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, means
+from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, _regions, means
 from aeroctl.lco._turns import (
     _AWAY,
+    _bent_at_edge,
     _home,
     _homes,
     _key,
@@ -214,25 +215,38 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
         half, reason = _trace(prob, start, v0, _oriented(prob, Jv0, direction), max_points, homes, *options,
                               (), other_way)
         counts = {k: prob.counts[k] for k in counts}
+        closed_in, kept = False, None  # kept: the branch before closing in on a turn (restored if that led nowhere)
         for _ in range(_HANDOVERS):  # the orbit left its section: on along the other edge
-            other = _other_section(prob, half[0]) if reason == TURNED else None
-            if other is None:
+            other, more = (_other_section(prob, half[0]), None) if reason == TURNED else (None, None)
+            own = [[_key(o) for o in half[0][:-1]]]
+            if other is not None:
+                p2, v2 = _problem(model, hinge, other)
+                try:
+                    more = _trace(p2, other, v2, _onward(p2, v2, half[0], ds, tol), max_points - len(half[0]) + 1,
+                                  _homes(p2, other, v2) + _homes(p2, start), *options, own, other_way)
+                except (ShootingError, np.linalg.LinAlgError):
+                    pass
+            if reason == TURNED and (more is None or len(more[0][0]) < 2 and more[1] == TURNED) and \
+                    not closed_in and _bent_at_edge(prob, half[0]):
+                # no way on along the other edge, and the turn is next to a grazing: the steps went past it and
+                # back along the cycles that led there (the branch bends sharply at it). Once, on from the
+                # turn with the shortest steps, closing in on it (then the sequence changes there)
+                closed_in, kept, last = True, half, half[0][-1]
+                p2, v2 = _problem(model, hinge, last)
+                t2 = v2 - p2.pack_orbit(half[0][-2])
+                more = _trace(p2, last, v2, t2 / np.linalg.norm(t2), max_points - len(half[0]) + 1,
+                              _homes(p2, last, v2) + _homes(p2, start), _END_DS, *options[1:], own, other_way)
+            elif more is not None and len(more[0][0]) > 1:
+                kept = None  # on along the other edge from where closing in led: that stays
+            if more is None:
                 break
-            p2, v2 = _problem(model, hinge, other)
-            try:
-                t2 = _onward(p2, v2, half[0], ds, tol)
-            except (ShootingError, np.linalg.LinAlgError):
-                break
-            more, reason = _trace(p2, other, v2, t2, max_points - len(half[0]) + 1,
-                                  _homes(p2, other, v2) + _homes(p2, start), *options,
-                                  [[_key(o) for o in half[0][:-1]]], other_way)
+            (more, reason), n = more, len(half[0]) - 1  # more[0] is half's last cycle (maybe on the other section)
             counts = {k: counts[k] + p2.counts[k] for k in counts}
-            n = len(half[0]) - 1  # more[0] is the same cycle as half's last orbit, on the other section
             half = (half[0] + more[0][1:], half[1] + [replace(b, index=b.index + n) for b in more[1]],
                     half[2] + more[2][1:])
+        half = kept if kept is not None and reason == TURNED else half  # (closing in led only to another turn)
         halves[direction], reasons[direction] = half, reason
-    lo = halves.get(-1, ([start], [], [0]))
-    hi = halves.get(1, ([start], [], [0]))
+    lo, hi = (halves.get(d, ([start], [], [0])) for d in (-1, 1))
     n_lo = len(lo[0])
     orbits = lo[0][::-1] + hi[0][1:]
     bif = [replace(b, index=n_lo - b.index) for b in lo[1][::-1]] + \
@@ -265,7 +279,8 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
     rms_ref = dict(start.rms)
     d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
-    seq_v, ds_failed = prob.seq, None  # the sequence v was corrected on; the first failed step from v
+    # the sequence v was corrected on; the first failed step from v; whether this step's airspeed was freed
+    seq_v, ds_failed, freed = prob.seq, None, False
     while len(orbits) <= max_points:
         try:
             v_new, x_end, Phi, it = prob.correct(_predict(v, t, ds, v_prev, v_prev2), t, v, ds, tol, 8)
@@ -344,6 +359,9 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         if back_on > 0 or met:  # on cycles traced already: round a loop, or onto the other direction's trace
             reason = LOOPED
             break
+        if back_on < 0 and o_new.n_switches != orbits[-1].n_switches and not freed and abs(t[-1]) >= _PIN_U:
+            prob.pin, freed = False, True  # onto cycles traced, on another sequence: the airspeed was held
+            continue  # beyond a fold (no orbit like the last one there): once more with the airspeed free
         if back_on < 0:  # against them: a retrace unseen, from the sharpest turn on (by what the orbits are)
             turn = _sharpest_turn(keys + [k_new]) if len(keys) > 1 else 0  # (first step: back at once)
             orbits, its = orbits[:turn + 1], its[:turn + 1]
@@ -360,7 +378,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             orbits.append(o_new)  # (the start itself, or its cycle from another crossing)
             its.append(it)
             break
-        v_prev, v_prev2, seq_v = v, v_prev, seq_new
+        v_prev, v_prev2, seq_v, freed = v, v_prev, seq_new, False
         orbits.append(o_new)
         keys.append(k_new)
         its.append(it)
@@ -381,11 +399,6 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
             break
     bif = _tidy_events(prob, bif)
     return (orbits, bif, its), reason
-
-
-def _regions(seq):
-    """The regions of a switching sequence ``(regions, durations)``, None for none (the exact plant)."""
-    return None if seq is None else seq[0]
 
 
 def _end_point(prob, o):
