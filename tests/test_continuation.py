@@ -650,7 +650,8 @@ def test_a_branch_bent_back_at_a_grazing_goes_on_past_it_after_closing_in(rom4):
     the branch ended "branch turned back" (so did another near 0.99178 U_f). Now the trace closes in on the
     turn with the shortest steps, and goes on: no branch turns back. Near 0.184461 U_f the branch holds
     cycles with 4 and with 2 crossings of the edges per period (on the exact plant, where they close up
-    after one period)."""
+    after one period). The branch that runs up to U_f ends there on the neutral oscillation of the plant
+    with its flap spring, in the lower stop (it was reported as touching the stops, the free-flap plant's)."""
     U_f = 24.199271955513  # (the audit's: these seeds and this range trace those branches)
     hinge = FreeplayHinge(0.0005430437069830648, 0.021758886779325637)
     found = trace_branches(rom4, hinge, [0.5852110979735543 * U_f, 0.8267564957190505 * U_f], 0.1 * U_f,
@@ -664,6 +665,13 @@ def test_a_branch_bent_back_at_a_grazing_goes_on_past_it_after_closing_in(rom4):
                 assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
                 counts.add(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
     assert {2, 4} <= counts
+    # the branch up to U_f ends on a small cycle about the lower edge inside that stop: the neutral oscillation
+    # of the plant with its flap spring (not of the free-flap plant, as "touches the stops" would say)
+    (to_flutter,) = [br for br in found.branches if br.U[-1] > 0.99999 * U_f]
+    end = to_flutter.orbits[-1]
+    assert "from a stop" in to_flutter.end_reasons[1]
+    lam = np.linalg.eigvals(rom4.state_matrices(end.U)[0])
+    assert np.min(np.abs(lam - 2j * np.pi * end.frequency_hz)) < 1e-4 * 2 * np.pi * end.frequency_hz
 
 
 @pytest.mark.slow
@@ -689,3 +697,33 @@ def test_a_step_held_in_airspeed_past_a_fold_is_taken_again_with_the_airspeed_fr
         real = mu[np.abs(mu.imag) < 1e-9].real
         near_one.append(real[np.argmin(np.abs(real - 1.0))])
     assert (near_one[0] - 1.0) * (near_one[1] - 1.0) < 0
+
+
+@pytest.mark.slow
+def test_an_end_point_is_reported_only_where_the_orbit_is_the_linear_plant_s_neutral_oscillation(rom4, low):
+    """Preloaded gap (0.035 .. 4.859 deg), seeds 16.5741 and 17.7868 m/s over 2.41993 .. 25.40924 m/s, the
+    audit's period-doubling branches switched: a period-doubled branch stopped near 0.98410 U_f at a cycle
+    that enters the stops by at most 2.4 % of the half gap, and that was reported as the end point where the
+    orbit touches the stops only tangentially, the free-flap plant's neutral oscillation. It is not: that
+    plant's eigenvalue nearest i 2 pi f there is 0.55 + 38.9i 1/s, against 2 pi f = 38.2 1/s. Now the branch
+    is traced as before and not reported as ending there; and every end reported as an end point, here and
+    on the paper gap's low-frequency branch (0.26212 U_f), is the neutral oscillation of its linear plant
+    (free flap for the stops, flap spring for the stop the orbit stays in), to 1e-3 of 2 pi f."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge(0.0006087435051920264, 0.08481270290953265)
+    found = trace_branches(rom4, hinge, [0.6848935614258775 * U_f, 0.7350084539204471 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    ends = [(br.orbits[0] if k == 0 else br.orbits[-1], r) for br in found.branches + [low]
+            for k, r in enumerate(br.end_reasons)]
+    there = [r for o, r in ends if abs(o.U / U_f - 0.98410) < 1e-4]
+    assert there and not any(r.startswith("end point") for r in there)
+    plants = {"touches the stops": rom4.with_(flap_stiffness=0.0), "from a stop": rom4}
+    checked = 0
+    for end, reason in ends:
+        for words, linear in plants.items():
+            if reason.startswith("end point") and words in reason:
+                lam = np.linalg.eigvals(linear.state_matrices(end.U)[0])
+                w = 2 * np.pi * end.frequency_hz
+                assert np.min(np.abs(lam - 1j * w)) < 1e-3 * w
+                checked += 1
+    assert checked >= 1  # (the low-frequency branch's end point at least)

@@ -225,14 +225,18 @@ def _touching(prob, o: PeriodicOrbit):
     flap spring, neutral only at that plant's flutter speed: a preload puts the stop's equilibrium inside
     it), else None. All turning points of the first lie near the edges on a symmetric gap
     (``edge_margins``); on an asymmetric one the far turning point lies inside the gap, so the depths are
-    taken from one period on the exact plant."""
+    taken from one period on the exact plant. Either end is also its linear plant's neutral oscillation
+    (:func:`_neutral`): a cycle that barely enters the stops elsewhere is no end, and a small one about an
+    edge, inside a stop, is the second."""
     near, lo, hi = _END_NEAR * prob.hinge.half_width, prob.hinge.delta_lo, prob.hinge.delta_hi
-    if o.edge_margins.max() < near:
+    free = prob.segments.model.state_matrices(o.U)[0]
+    if o.edge_margins.max() < near and _neutral(free, o):
         return "stops"
     beta = _one_period(prob, o).x[IB]
-    if max(beta.max() - hi, lo - beta.min()) < near:
+    if max(beta.max() - hi, lo - beta.min()) < near and _neutral(free, o):
         return "stops"
-    return "gap" if beta.max() - lo < near or hi - beta.min() < near else None
+    in_stop = prob.segments.matrices(o.U)[0][:prob.n, :prob.n]  # (the two stops share it)
+    return "gap" if (beta.max() - lo < near or hi - beta.min() < near) and _neutral(in_stop, o) else None
 
 
 def _bent_at_edge(prob, orbits) -> bool:
@@ -295,9 +299,14 @@ def _at_end_point(prob, o: PeriodicOrbit) -> bool:
     """Whether ``o`` is the grazing end point: it barely reaches the stops (every turning point within
     ``_END_NEAR`` of an edge) and is the free-flap plant's neutral oscillation (an eigenvalue on the
     imaginary axis at its frequency, to ``_NEUTRAL``); elsewhere a fold of such small cycles is a fold."""
-    if not o.edge_margins.max() < _END_NEAR * prob.hinge.half_width:
-        return False
-    lam = np.linalg.eigvals(prob.segments.model.state_matrices(o.U)[0])
+    return bool(o.edge_margins.max() < _END_NEAR * prob.hinge.half_width) and \
+        _neutral(prob.segments.model.state_matrices(o.U)[0], o)
+
+
+def _neutral(A, o: PeriodicOrbit) -> bool:
+    """Whether ``o`` is the neutral oscillation of the linear plant ``x' = A x`` at its airspeed: an eigenvalue of
+    ``A`` within ``_NEUTRAL`` (relative) of ``i 2 pi f``, ``f`` the orbit's frequency."""
+    lam = np.linalg.eigvals(A)
     w = 2 * np.pi * o.frequency_hz
     k = int(np.argmin(np.abs(lam.imag - w)))
     return bool(abs(lam[k].imag / w - 1) < _NEUTRAL and abs(lam[k].real) < _NEUTRAL * w)
