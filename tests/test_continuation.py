@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from floquet_counts import unexplained_steps
 
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
@@ -538,12 +539,7 @@ def test_a_fold_of_cycles_that_barely_reach_a_stop_is_a_fold_not_the_end_point(r
     lam = np.linalg.eigvals(rom4.with_(flap_stiffness=0.0).state_matrices(fold.U)[0])
     w = 2 * np.pi * fold.orbit.frequency_hz
     assert np.min(np.abs(lam - 1j * w)) > 1e-2 * w
-    weight = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
-              "grazing": 0}
-    for k in range(1, len(br.orbits)):
-        n = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1)) for o in br.orbits[k - 1:k + 1]]
-        w_k = sum(weight[b.type] for b in br.bifurcations if b.index == k)
-        assert abs(n[1] - n[0]) <= w_k and (w_k - abs(n[1] - n[0])) % 2 == 0
+    assert not unexplained_steps(br)
 
 
 @pytest.mark.slow
@@ -560,8 +556,6 @@ def test_a_fold_reported_at_a_grazing_without_a_multiplier_one_is_the_grazing(ro
     hinge = FreeplayHinge(0.006254582332168209, 0.0550472966788374)
     found = trace_branches(rom4, hinge, [8.263062118084285, 14.038994752733908], 0.1 * U_f, 1.05 * U_f,
                            t_settle=20.0, switch=1)
-    weight = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
-              "grazing": 0}
     events = [b for br in found.branches for b in br.bifurcations]
     assert all(abs(b.multiplier - 1.0) < 1e-3 for b in events if b.type == "fold" and b.located)
     near = [(br, b) for br in found.branches for b in br.bifurcations if abs(b.U / U_f - 0.32082) < 1e-4]
@@ -574,11 +568,7 @@ def test_a_fold_reported_at_a_grazing_without_a_multiplier_one_is_the_grazing(ro
     assert np.abs(beta[ext] - hinge.delta_lo).min() < 1e-4 * hinge.half_width
     for o in br.orbits[graze.index - 1:graze.index + 1]:
         assert np.abs(o.map_multipliers - 1.0).min() > 1e-2
-    for br in found.branches:
-        for k in range(1, len(br.orbits)):
-            n = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1)) for o in br.orbits[k - 1:k + 1]]
-            w_k = sum(weight[b.type] for b in br.bifurcations if b.index == k)
-            assert abs(n[1] - n[0]) <= w_k and (w_k - abs(n[1] - n[0])) % 2 == 0
+    assert not any(unexplained_steps(br) for br in found.branches)
 
 
 @pytest.mark.slow

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from floquet_counts import unexplained_steps
 
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
@@ -214,10 +215,6 @@ def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, as
     assert below_minus_one(before) - below_minus_one(after) == 1
 
 
-_WEIGHT = {"fold": 1, "period-doubling": 1, "symmetry-breaking": 1, "branch-point": 1, "neimark-sacker": 2,
-           "grazing": 0}
-
-
 @pytest.mark.slow
 def test_multipliers_leave_the_circle_only_across_a_reported_event(switched_twice):
     """Over every step of every branch, the number of multipliers outside the unit circle changes only by the
@@ -226,11 +223,7 @@ def test_multipliers_leave_the_circle_only_across_a_reported_event(switched_twic
     off the circle (and leaving the real axis) change nothing."""
     _, found = switched_twice
     for i, br in enumerate(found.branches):
-        for k in range(1, len(br.orbits)):
-            out = [int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0)) for o in br.orbits[k - 1:k + 1]]
-            weight = sum(_WEIGHT[b.type] for b in br.bifurcations if b.index == k)
-            change = abs(out[1] - out[0])
-            assert change <= weight and (weight - change) % 2 == 0, (i, k, out, weight)
+        assert not unexplained_steps(br), i
 
 
 def test_a_brief_excursion_between_two_samples_is_not_lost(rom4, U_f):

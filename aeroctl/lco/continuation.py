@@ -218,24 +218,24 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
         closed_in, kept = False, None  # kept: the branch before closing in on a turn (restored if that led nowhere)
         for _ in range(_HANDOVERS):  # the orbit left its section: on along the other edge
             other, more = (_other_section(prob, half[0]), None) if reason == TURNED else (None, None)
-            own = [[_key(o) for o in half[0][:-1]]]
+            own, budget = [[_key(o) for o in half[0][:-1]]], max_points - len(half[0]) + 1
             if other is not None:
                 p2, v2 = _problem(model, hinge, other)
                 try:
-                    more = _trace(p2, other, v2, _onward(p2, v2, half[0], ds, tol), max_points - len(half[0]) + 1,
-                                  _homes(p2, other, v2) + _homes(p2, start), *options, own, other_way)
-                except (ShootingError, np.linalg.LinAlgError):
-                    pass
+                    t2 = _onward(p2, v2, half[0], ds, tol)
+                except (ShootingError, np.linalg.LinAlgError):  # no step from the other edge's crossing
+                    t2 = None
+                more = None if t2 is None else _trace(p2, other, v2, t2, budget, _homes(p2, other, v2) +
+                                                      _homes(p2, start), *options, own, other_way)
             if reason == TURNED and (more is None or len(more[0][0]) < 2 and more[1] == TURNED) and \
                     not closed_in and _bent_at_edge(prob, half[0]):
-                # no way on along the other edge, and the turn is next to a grazing: the steps went past it and
-                # back along the cycles that led there (the branch bends sharply at it). Once, on from the
-                # turn with the shortest steps, closing in on it (then the sequence changes there)
+                # no way on from the other edge, and the turn is next to a grazing the steps went past and came
+                # back from (the branch bends sharply there): once, on from the turn with the shortest steps
                 closed_in, kept, last = True, half, half[0][-1]
                 p2, v2 = _problem(model, hinge, last)
                 t2 = v2 - p2.pack_orbit(half[0][-2])
-                more = _trace(p2, last, v2, t2 / np.linalg.norm(t2), max_points - len(half[0]) + 1,
-                              _homes(p2, last, v2) + _homes(p2, start), _END_DS, *options[1:], own, other_way)
+                more = _trace(p2, last, v2, t2 / np.linalg.norm(t2), budget, _homes(p2, last, v2) + _homes(p2, start),
+                              _END_DS, *options[1:], own, other_way)
             elif more is not None and len(more[0][0]) > 1:
                 kept = None  # on along the other edge from where closing in led: that stays
             if more is None:
