@@ -717,3 +717,33 @@ def test_an_end_point_is_reported_only_where_the_orbit_is_the_linear_plant_s_neu
                 assert np.min(np.abs(lam - 1j * w)) < 1e-3 * w
                 checked += 1
     assert checked >= 1  # (the low-frequency branch's end point at least)
+
+
+@pytest.mark.slow
+def test_a_fold_beside_a_grazing_is_passed_onto_the_cycles_beyond_the_grazing(rom4):
+    """Asymmetric gap (-0.983 .. +1.949 deg), seeds 0.40961 and 0.80566 U_f over 0.1 .. 1.05 U_f, the audit's
+    period-doubling branches switched: a period-doubled branch of cycles with 14 edge crossings per period
+    folds near 0.461413 U_f, within 1e-6 U_f of a grazing of the upper edge (beyond it, 16 crossings). From
+    the point after the fold Newton failed on the 14-crossing sequence however short the step, the corrector
+    gave up at that first failure, and the branch ended "step size fell below ds_min". Now, where every step
+    has failed, the steps are taken again trying the other sequences, with the airspeed held: the branch
+    passes the grazing. On the exact plant the cycles either side of it close up after one period, with 14
+    and 16 crossings, and the grazing's orbit has a turning point of beta on the upper edge."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge(-0.017150011580755967, 0.034017787099590184)
+    found = trace_branches(rom4, hinge, [0.4096065269462201 * U_f, 0.8056551989906156 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    assert not any("ds_min" in r for br in found.branches for r in br.end_reasons)
+    (br, graze), = [(br, b) for br in found.branches for b in br.bifurcations
+                    if b.type == "grazing" and abs(b.U / U_f - 0.461413) < 1e-6]
+    assert any(b.type == "fold" and abs(b.U / U_f - 0.461413) < 1e-6 for b in br.bifurcations)
+    counts = []
+    for o in br.orbits[graze.index - 1:graze.index + 1]:
+        x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
+        assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
+        counts.append(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+    assert sorted(counts) == [14, 16]
+    g = graze.orbit
+    beta = FreeplayPlant(rom4, g.U, hinge).simulate(g.x0, g.period_s, g.period_s / 20000).x[2]
+    turns = beta[1:-1][(np.diff(beta)[:-1] * np.diff(beta)[1:]) <= 0]
+    assert np.min(np.abs(turns - hinge.delta_hi)) < 1e-4 * hinge.half_width

@@ -275,12 +275,12 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
     away = False  # whether the branch has left its start
     keys = [_key(start)]  # the points so far, by what they are (:func:`_key`)
     prob.s, prob.seq = prob.s0.copy(), prob.seq0  # each direction starts in the start's units and sequence
-    prob.pin = True
+    prob.pin, prob.persist = True, False
     rms_ref = dict(start.rms)
     d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
     # the sequence v was corrected on; the first failed step from v; whether this step's airspeed was freed
-    seq_v, ds_failed, freed = prob.seq, None, False
+    seq_v, ds_failed, freed, own_again = prob.seq, None, False, False
     while len(orbits) <= max_points:
         try:
             v_new, x_end, Phi, it = prob.correct(_predict(v, t, ds, v_prev, v_prev2), t, v, ds, tol, 8)
@@ -289,16 +289,16 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         except (ShootingError, np.linalg.LinAlgError):
             ds_failed = ds if ds_failed is None else ds_failed
             ds *= 0.5
-            if ds < ds_min and ds_failed > 0 and _regions(prob.seq) != _regions(seq_v):
-                # every step failed from the sequence that locating the events left (the corrector starts
-                # from the sequence at hand): once more, from the first failed step, on v's own
-                prob.seq, ds, ds_failed = seq_v, ds_failed, -1.0
-                continue
-            if ds < ds_min:
+            if ds < ds_min and not own_again and _regions(prob.seq) != _regions(seq_v):
+                # every step failed from the sequence locating the events left: again on v's own
+                prob.seq, ds, own_again = seq_v, ds_failed, True
+            elif ds < ds_min and not prob.persist:  # every step failed with Newton on the sequence at hand
+                prob.persist, ds = True, ds_failed  # (a fold beside a grazing): once more, trying the others
+            elif ds < ds_min:
                 reason = _end_point(prob, orbits[-1]) or "step size fell below ds_min (corrector failed)"
                 break
             continue
-        seq_new, ds_failed = prob.seq, None
+        seq_new, ds_failed, own_again, prob.persist = prob.seq, None, False, False
         near_end = (not prob.half and np.abs(prob.half_way_difference(v_new)).max() < _HALVED) or \
             (prob.asymmetric and np.abs(means(o_new)).max() < _NEARSYMMETRIC)  # (there the cycles do go back:
         if v_prev is not None and (np.dot(v_new - v, v - v_prev) < 0 or  # half a period on, or mirrored)
@@ -397,7 +397,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
         if o_new.edge_margins.max() < _END_MARGIN * prob.hinge.half_width:
             reason = ENDPOINT
             break
-    bif = _tidy_events(prob, bif)
+    bif, prob.persist = _tidy_events(prob, bif), False
     return (orbits, bif, its), reason
 
 
