@@ -747,3 +747,49 @@ def test_a_fold_beside_a_grazing_is_passed_onto_the_cycles_beyond_the_grazing(ro
     beta = FreeplayPlant(rom4, g.U, hinge).simulate(g.x0, g.period_s, g.period_s / 20000).x[2]
     turns = beta[1:-1][(np.diff(beta)[:-1] * np.diff(beta)[1:]) <= 0]
     assert np.min(np.abs(turns - hinge.delta_hi)) < 1e-4 * hinge.half_width
+
+
+@pytest.mark.slow
+def test_a_pair_that_meets_outside_the_circle_and_crosses_it_at_a_grazing_is_a_located_torus_point(rom4):
+    """Symmetric gap (+/-0.603 deg), seeds 0.39036 and 0.79478 U_f over 0.1 .. 1.05 U_f, the audit's
+    period-doubling branches switched: on a period-doubled branch one step (0.48704 -> 0.48948 U_f) crosses
+    a grazing (10 edge crossings per period, then 8). Before it two real multipliers lie below -1; they meet
+    on the real axis outside the circle, and the complex pair they become crosses into the circle just
+    before the grazing, where the multipliers move as the square root of the distance to it. No test
+    function located that, the count outside went from 2 to 0 with no event, and the grazing was reported
+    unlocated: along the previous secant the branch folds back at the bend, and the corrected points jumped
+    across it. Now the count is bisected there too, and events not reached are sought again along the
+    chord of the step. On the exact plant: 2 multipliers outside at the first point, none at the second; a
+    complex pair outside on the way (the two have met); re-shot 5e-7 U_f either side of the torus point, 2
+    outside and none; 2e-7 U_f either side of the grazing, 10 and 8 crossings."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge.symmetric(0.010523495833337296)
+    found = trace_branches(rom4, hinge, [0.39035808103557923 * U_f, 0.7947819616899077 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    (br, k), = [(br, j) for br in found.branches for j in range(1, len(br.orbits))
+                if (br.orbits[j - 1].n_switches, br.orbits[j].n_switches) == (10, 8)
+                and abs(br.U[j] / U_f - 0.48948) < 1e-4]
+    assert unexplained_steps(br) == []
+    a, b = br.orbits[k - 1], br.orbits[k]
+    events = {e.type: e for e in br.bifurcations if e.index == k}
+    assert events["neimark-sacker"].located and events["grazing"].located
+
+    def reshot(o, U):
+        return shoot(FreeplayPlant(rom4, U, hinge), o.x0, o.period_s, section=o.section,
+                     half_period_map=o.half_period_map)
+
+    def outside(o):
+        return int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0))
+
+    assert [outside(reshot(o, o.U)) for o in (a, b)] == [2, 0]
+    o = a
+    for U in np.linspace(a.U, 0.4893 * U_f, 9)[1:]:  # along the 10-crossing cycles, short of the grazing
+        o = reshot(o, U)
+    assert o.n_switches == 10
+    mu = o.map_multipliers[np.abs(o.map_multipliers) > 1.0]
+    assert mu.size == 2 and np.all(np.abs(mu.imag) > 0.1)  # the two have met: a complex pair, still outside
+    torus, graze = events["neimark-sacker"].orbit, events["grazing"].orbit
+    assert [outside(reshot(torus, torus.U + d * U_f)) for d in (-5e-7, 5e-7)] == [2, 0]
+    assert [sum(_crossings(rom4, hinge, reshot(graze, graze.U + d * U_f), e) for e in (-hinge.delta_hi,
+                                                                                          hinge.delta_hi))
+            for d in (-2e-7, 2e-7)] == [10, 8]

@@ -2,6 +2,7 @@
 the cycles long simulations settle on."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,10 +11,11 @@ from floquet_counts import unexplained_steps
 from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze
-from aeroctl.lco.branches import trace_branches
+from aeroctl.lco.bifurcations import BifurcationPoint
+from aeroctl.lco.branches import _switch, trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.shooting import ShootingError, orbit_from_run, shoot
-from aeroctl.lco.switching import SWITCHABLE, critical_direction, switch_branch
+from aeroctl.lco.switching import critical_direction, switch_branch
 
 GAP = FreeplayHinge.from_deg(2.12)
 
@@ -177,14 +179,16 @@ def test_a_switch_onto_a_branch_already_traced_adds_none(switched_twice):
 
 
 @pytest.mark.slow
-def test_a_point_detected_but_not_located_is_not_switched_at(switched_twice):
-    """The period-doubling detected across the sharp bend of the branch born at 0.4045 U_f has no orbit at
-    its root: no switch is tried there, and the report says why."""
-    U_f, found = switched_twice
-    unlocated = [b for br in found.branches for b in br.bifurcations if not b.located and b.type in SWITCHABLE]
-    assert unlocated
-    entries = [w for w in found.switched if any(w["U"] == b.U and w["type"] == b.type for b in unlocated)]
-    assert entries and all(w["branch"] is None and "not located" in w["status"] for w in entries)
+def test_a_point_detected_but_not_located_is_not_switched_at(rom4, U_f, asymmetric):
+    """A period-doubling point detected between two points but not located has no orbit at its root: no
+    switch is tried there, and the report says why (a located one on the same branch is switched at)."""
+    pd = point(asymmetric, "period-doubling")
+    unlocated = BifurcationPoint(type="period-doubling", orbit=pd.orbit, multiplier=pd.multiplier, index=pd.index,
+                                 located=False)
+    branches = [replace(asymmetric, bifurcations=[unlocated])]
+    (entry,) = _switch(rom4, GAP, branches, 0.38 * U_f, 0.47 * U_f, {}, 1)
+    assert entry["branch"] is None and "not located" in entry["status"]
+    assert len(branches) == 1
 
 
 def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, asymmetric):
@@ -202,11 +206,11 @@ def test_a_branch_bending_sharply_at_a_grazing_is_followed_past_it(rom4, U_f, as
     assert again.period_s == pytest.approx(o.period_s, rel=1e-9)
     peak = np.abs(plant.simulate(o.x0, o.period_s, o.period_s / 400).x[:6]).max(axis=1)
     assert np.abs((plant.transition(o.x0, o.period_s / 2)[0][:6] - o.x0[:6]) / peak).max() > 1e-3
-    # across the bend a real multiplier passes -1 (the period-4 branch born at 0.4740 ends there); no corrected
-    # point reaches the root, so it is reported as detected, at the point after the step, not located
-    (pd2,) = [b for b in branch.bifurcations if b.type == "period-doubling" and not b.located]
+    # across the bend a real multiplier passes -1 (the period-4 branch born at 0.4740 ends there); along the
+    # previous secant no corrected point reaches the root, along the step's chord one does: located
+    (pd2,) = [b for b in branch.bifurcations if b.type == "period-doubling" and 0.485 * U_f < b.U < 0.489 * U_f]
+    assert pd2.located
     before, after = branch.orbits[pd2.index - 1], branch.orbits[pd2.index]
-    assert after is pd2.orbit and 0.485 * U_f < pd2.U < 0.489 * U_f
 
     def below_minus_one(orbit):  # real multipliers below -1, of the orbit shot again on the exact plant
         mu = shoot(FreeplayPlant(rom4, orbit.U, GAP), orbit.x0, orbit.period_s, half_period_map=False).map_multipliers

@@ -38,6 +38,7 @@ _XTOL = 1e-6  # location tolerance on the arclength, over the bracket [-]
 _XTOL_COUNT = 1e-10  # the same for a bisected count of multipliers outside the circle (square-root steep) [-]
 _PAIR_NEAR = 0.2  # a complex pair within this of the unit circle at both ends of a step crossed it in the step [-]
 BIFURCATION_TYPES = ("fold", "period-doubling", "symmetry-breaking", "branch-point", "neimark-sacker", "grazing")
+_MOVES = dict(zip(BIFURCATION_TYPES, (1, 1, 1, 1, 2, 0)))  # multipliers each type moves across the circle
 
 
 @dataclass(frozen=True)
@@ -216,6 +217,10 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     the previous point, ``a`` and ``b`` (the corrector then converges in two
     or three iterations). A change of sign of the airspeed components of
     ``t_a`` and ``t_b`` puts the fold between the previous point and ``b``.
+    An event no corrected point reached (the branch bends sharply within
+    the step, at a grazing, and folds back along ``t_a``: the points jump
+    across the bend) is sought once more along the chord from ``a`` to
+    ``b``, onto which a single bend projects without folding back.
 
     Parameters
     ----------
@@ -243,7 +248,23 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         sign but whose root no corrected point reached, or a grazing (the count of edge crossings per
         period changed) that no corrected point put on the edge.
     """
-    fold = t_a[-1] * t_b[-1] < 0
+    out = _events(prob, a, b, v_a, v_b, v_prev, t_a, t_b, tol, prev)
+    missed = {e.type for e in out if not e.located}
+    if missed:
+        chord, persist = (v_b - v_a) / np.linalg.norm(v_b - v_a), prob.persist
+        prob.persist = True  # (every sequence tried, at a held airspeed: Newton from either side of the bend)
+        try:
+            again = {e.type: e for e in _events(prob, a, b, v_a, v_b, None, chord, t_b, tol, None, missed)
+                     if e.located}
+        finally:
+            prob.persist = persist
+        out = [again.pop(e.type) if not e.located and e.type in again else e for e in out]
+    return out
+
+
+def _events(prob, a, b, v_a, v_b, v_prev, t_a, t_b, tol, prev, only=None):
+    """:func:`events_between` along ``t_a``; ``only``: the types sought (default all)."""
+    fold = t_a[-1] * t_b[-1] < 0 and (only is None or "fold" in only)
     ta, tb = _orbit_tests(a), _orbit_tests(b)
     if not fold and a.n_switches == b.n_switches and np.array_equal(np.sign(ta), np.sign(tb)) and \
             _complex_counts(a)[1] == _complex_counts(b)[1]:
@@ -343,6 +364,8 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         if k == 2 and ca == cb:  # the complex pairs stay where they were:
             continue  # two real multipliers passed through a product of 1 (a neutral saddle)
         typ = ("branch-point", "symmetry-breaking" if prob.half else "period-doubling", "neimark-sacker")[k]
+        if only is not None and typ not in only:
+            continue
         if k == 2 and pair_crossed:
             g_k = lambda s: _pair_test(multipliers(s))  # noqa: E731  (the pair nearest the circle)
         else:
@@ -355,11 +378,14 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
                 out.append(BifurcationPoint(type=typ, orbit=b, multiplier=_critical(b, (1.0, -1.0)[k]), index=0,
                                             located=False))
     n_a, n_b = (int(np.count_nonzero(np.abs(o.map_multipliers) > 1.0)) for o in (a, b))
-    if abs(n_b - n_a) >= 2 and cb[1] - ca[1] == n_b - n_a and not any(e.type == "neimark-sacker" for e in out):
+    moved = sum(_MOVES[e.type] for e in out if e.index == 0)  # multipliers the events of this step move across
+    if abs(n_b - n_a) >= 2 and (cb[1] - ca[1] == n_b - n_a or abs(n_b - n_a) - moved >= 2) and \
+            not any(e.type == "neimark-sacker" for e in out) and (only is None or "neimark-sacker" in only):
         # a complex pair went through the circle, but no test located it (near a grazing the multipliers move
-        # as the square root of the distance, and collide on the real axis on the way): bisect the count
-        # outside the circle, which changes only there (to 1e-10 of the step: steep); kept if the pair is
-        # then on the circle, else reported at b
+        # as the square root of the distance, and collide on the real axis on the way, before or after the
+        # pair crosses: no test but the count changes sign then): bisect the count outside the circle,
+        # which changes only there (to 1e-10 of the step: steep); kept if the pair is then on the circle,
+        # else reported at b
         located(lambda s: float(np.count_nonzero(np.abs(multipliers(s)) > 1.0)) - 0.5 * (n_a + n_b),
                 "neimark-sacker", lambda o: _critical(o, None), xtol=_XTOL_COUNT, its=48)
         m = out[-1].multiplier if out and out[-1].type == "neimark-sacker" else None
@@ -369,7 +395,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
         if m is None:
             out.append(BifurcationPoint(type="neimark-sacker", orbit=b, multiplier=_critical(b, None), index=0,
                                         located=False))
-    if a.n_switches != b.n_switches:
+    if a.n_switches != b.n_switches and (only is None or "grazing" in only):
 
         def h(s):  # the turning point nearest to an edge, signed: > 0 where the motion crosses that edge
             m = ends[s].edge_margins if s in ends else prob.orbit(*at(s)).edge_margins
