@@ -793,3 +793,32 @@ def test_a_pair_that_meets_outside_the_circle_and_crosses_it_at_a_grazing_is_a_l
     assert [sum(_crossings(rom4, hinge, reshot(graze, graze.U + d * U_f), e) for e in (-hinge.delta_hi,
                                                                                           hinge.delta_hi))
             for d in (-2e-7, 2e-7)] == [10, 8]
+
+
+@pytest.mark.slow
+def test_a_sharp_fold_beside_a_grazing_is_reported_in_the_step_where_its_multiplier_passes_one(rom4):
+    """Asymmetric gap (-1.142 .. +1.128 deg), seeds 0.36009 and 0.65870 U_f over 0.1 .. 1.05 U_f, the audit's
+    period-doubling branches switched: near 0.45123 U_f a period-doubled branch folds twice beside a grazing
+    (8 edge crossings per period, then 10). The second fold is too sharp to locate; the secants see its turn
+    one step after the step in which its real multiplier passes +1, and it was reported there: the count of
+    multipliers outside the circle was explained over the two steps together, not step by step. Now it is
+    reported in the step of the grazing, where det(M - I) changed sign. On the exact plant (re-shot) the real
+    multiplier nearest +1 lies on opposite sides of 1 across that step, and on the same side across the next."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
+    hinge = FreeplayHinge(-0.019928731898158483, 0.019679770771762424)
+    found = trace_branches(rom4, hinge, [0.36009241834292377 * U_f, 0.6586996239077553 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    (br, graze), = [(br, b) for br in found.branches for b in br.bifurcations
+                    if b.type == "grazing" and abs(b.U / U_f - 0.4512313) < 1e-6]
+    assert unexplained_steps(br) == []
+    k = graze.index
+    assert [b.located for b in br.bifurcations if b.type == "fold" and b.index == k] == [False]
+
+    def nearest_one(o):
+        mu = shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section,
+                   half_period_map=o.half_period_map).map_multipliers
+        real = mu[np.abs(mu.imag) < 1e-9].real
+        return real[np.argmin(np.abs(real - 1.0))] - 1.0
+
+    side = [nearest_one(o) for o in br.orbits[k - 1:k + 2]]
+    assert side[0] * side[1] < 0 < side[1] * side[2]

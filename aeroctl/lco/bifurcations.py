@@ -1,10 +1,9 @@
 """Bifurcations of periodic orbits between two points of a branch: detection, location, type.
 
-Test functions, each changing sign at its bifurcation, are evaluated on
-corrected points along the arclength and located by safeguarded inverse interpolation:
+Test functions, each changing sign at its bifurcation, are evaluated on corrected points along the
+arclength and located by safeguarded inverse interpolation:
 
-- fold: the airspeed component of the branch tangent (a real multiplier
-  through +1 where ``U`` turns back);
+- fold: the airspeed component of the branch tangent (a real multiplier through +1 where ``U`` turns back);
 - stability changes: ``det(M + I)`` of the solved map's Jacobian (a real
   multiplier through -1: period doubling, or symmetry breaking on the
   half-period map of a symmetric orbit), the bialternate product
@@ -13,17 +12,16 @@ corrected points along the arclength and located by safeguarded inverse interpol
   on the circle) and ``det(M - I)`` without a fold (a branch point);
 - grazing: where the number of edge crossings per period changes (a
   turning point of beta passes an edge), the signed distance to its edge
-  of the turning point of beta nearest to one
-  (``PeriodicOrbit.edge_margins``); where no corrected point puts that
-  turning point on the edge (a sharp bend of the branch), reported
-  unlocated at the point after the step.
+  of the turning point of beta nearest to one (``PeriodicOrbit.edge_margins``);
+  where no corrected point puts that turning point on the edge (a sharp
+  bend of the branch), reported unlocated at the point after the step.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -244,18 +242,17 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     -------
     list of BifurcationPoint
         With ``index`` -1 for a point between the previous point and ``a``, else 0; ``located`` False
-        (at ``b``) for a fold or a multiplier through +-1 (or a pair through the circle) whose test changed
-        sign but whose root no corrected point reached, or a grazing (the count of edge crossings per
-        period changed) that no corrected point put on the edge.
+        (at ``b``, or at ``a`` for a fold whose det(M - I) changed sign before ``a``) for a fold or a
+        multiplier through +-1 (or a pair through the circle) whose test changed sign but whose root no
+        corrected point reached, or a grazing (the count of edge crossings per period changed) that no
+        corrected point put on the edge.
     """
     out = _events(prob, a, b, v_a, v_b, v_prev, t_a, t_b, tol, prev)
     missed = {e.type for e in out if not e.located}
-    if missed:
-        chord, persist = (v_b - v_a) / np.linalg.norm(v_b - v_a), prob.persist
-        prob.persist = True  # (every sequence tried, at a held airspeed: Newton from either side of the bend)
+    if missed:  # (the corrector persisting: every sequence tried, at a held airspeed, either side of the bend)
+        chord, persist, prob.persist = (v_b - v_a) / np.linalg.norm(v_b - v_a), prob.persist, True
         try:
-            again = {e.type: e for e in _events(prob, a, b, v_a, v_b, None, chord, t_b, tol, None, missed)
-                     if e.located}
+            again = {e.type: e for e in _events(prob, a, b, v_a, v_b, None, chord, t_b, tol, None, missed) if e.located}
         finally:
             prob.persist = persist
         out = [again.pop(e.type) if not e.located and e.type in again else e for e in out]
@@ -352,6 +349,10 @@ def _events(prob, a, b, v_a, v_b, v_prev, t_a, t_b, tol, prev, only=None):
         slope = (t_b[-1] - t_a[-1]) / (0.5 * s_b - 0.5 * lo)
         located(lambda s: prob.tangent(prob.jacobian_at(at(s)[0]), t_a)[-1], "fold", lambda o: _critical(o, 1.0),
                 lo=lo, known=[], first=0.5 * lo - t_a[-1] / slope, slope=slope)
+        if out and not out[-1].located and prev is not None and \
+                np.sign(_orbit_tests(prev)[0]) != np.sign(ta[0]) == np.sign(tb[0]):
+            # unlocated, its multiplier through +1 (det(M - I)) in the step before: the secants saw a sharp turn late
+            out[-1] = replace(out[-1], orbit=a, multiplier=_critical(a, 1.0), index=-1)
     ca, cb = _complex_counts(a), _complex_counts(b)
     flipped = set(np.flatnonzero(np.sign(ta) != np.sign(tb)))
     pa, pb = _pair_test(a.map_multipliers), _pair_test(b.map_multipliers)
