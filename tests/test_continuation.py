@@ -607,9 +607,10 @@ def test_a_fold_in_the_square_root_region_of_a_grazing_is_reported_once_beside_i
     crossings came from the samples and missed the short excursion, so no grazing was looked for where
     the margin changed sign; the sign change of det(M - I) there was reported as a branch point. Next to
     a grazing the multipliers move as the square root of the distance to it, and the fold's multiplier +1
-    is too steep to locate: now the grazing is reported in its step, the fold beside it, and no branch
-    point. On the exact plant the orbits either side of the grazing have 6 and 4 edge crossings per
-    period, and, re-shot there, det(M - I) of opposite signs."""
+    was too steep to locate along the secant (it is now, along the step's chord, as a root of det(M - I)
+    at the grazing): the grazing is reported in its step, the fold beside it, and no branch point. On the
+    exact plant the orbits either side of the grazing have 6 and 4 edge crossings per period, and,
+    re-shot there, det(M - I) of opposite signs."""
     U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
     hinge = FreeplayHinge(0.007037939413199544, 0.07942547285510657)
     found = trace_branches(rom4, hinge, [7.555361737185069, 12.35478348072043], 0.1 * U_f, 1.05 * U_f,
@@ -627,6 +628,10 @@ def test_a_fold_in_the_square_root_region_of_a_grazing_is_reported_once_beside_i
     assert det[0] * det[1] < 0
     beside = [b for b in br.bifurcations if abs(b.index - k) <= 1 and b is not graze]
     assert [b.type for b in beside] == ["fold"]
+    assert beside[0].located  # and, re-shot on the exact plant, it has a real multiplier at +1
+    f = beside[0].orbit
+    mu = shoot(FreeplayPlant(rom4, f.U, hinge), f.x0, f.period_s, section=f.section).map_multipliers
+    assert np.min(np.abs(mu - 1.0)) < 1e-3
     U = br.U[k - 2:k + 2]
     assert np.any(np.diff(np.sign(np.diff(U))) != 0)  # the branch turns back in airspeed there
 

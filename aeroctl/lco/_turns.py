@@ -267,6 +267,7 @@ def _tidy_events(prob, bif: list) -> list:
       in a step with a located fold, or one not located in the step of a fold not located or next to it.
       (Next to a grazing the multipliers move as the square root of the distance to it, and a fold there
       can be too steep to locate: det(M - I) changes sign in one step, the secant's airspeed in the next.)
+      A located one in the step of a fold not located, or next to it, is that fold, located.
 
     Parameters
     ----------
@@ -283,6 +284,15 @@ def _tidy_events(prob, bif: list) -> list:
              b.orbit.edge_margins.size and np.abs(b.orbit.edge_margins).min() < _GRAZE * prob.hinge.half_width}
     bif = [_as_grazing(b) if id(b) in turns else b for b in bif
            if not (id(b) in turns and any(abs(U - b.U) < 1e-6 * b.U for U in grazed))]
+    located = [f for f in bif if f.type == "fold" and f.located]  # (a +1 on one of them is its own)
+    ones = [b for b in bif if b.type == "branch-point" and b.located and not any(_same(b.orbit, f.orbit)
+                                                                                 for f in located)]
+    near = {}
+    for f in (b for b in bif if b.type == "fold" and not b.located):  # each located +1 serves one fold
+        one = next((b for b in ones if abs(b.index - f.index) <= 1 and all(b is not v for v in near.values())), None)
+        if one is not None:
+            near[id(f)] = one
+    bif = [replace(near[id(b)], type="fold") if id(b) in near else b for b in bif]
     folds = [b for b in bif if b.type == "fold"]
     return [b for b in bif if not (b.type == "branch-point" and any(
         _same(b.orbit, f.orbit) or not b.located and (f.located and f.index == b.index or

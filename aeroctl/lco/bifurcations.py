@@ -167,12 +167,9 @@ def _next(pts, lo, hi, slope, steps):
 
 
 def _pair_test(mu) -> float:
-    """``|mu| - 1`` of the complex multiplier nearest to the unit circle (-1 where none is complex).
-
-    It changes sign where that pair crosses the circle and, unlike the
-    bialternate product, not where, in the same step, two real multipliers
-    pass through a product of 1 or a pair inside the circle meets on the real axis.
-    """
+    """``|mu| - 1`` of the complex multiplier nearest to the circle (-1 where none is complex): it changes sign
+    where that pair crosses the circle and, unlike the bialternate product, not where, in the same step, two
+    real multipliers pass through a product of 1 or a pair inside the circle meets on the real axis."""
     mu = mu[np.abs(mu.imag) > _REAL]
     if not mu.size:
         return -1.0
@@ -218,7 +215,7 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     An event no corrected point reached (the branch bends sharply within
     the step, at a grazing, and folds back along ``t_a``: the points jump
     across the bend) is sought once more along the chord from ``a`` to
-    ``b``, onto which a single bend projects without folding back.
+    ``b``, onto which a single bend projects without folding back (every sequence tried, the airspeed free).
 
     Parameters
     ----------
@@ -249,12 +246,13 @@ def events_between(prob, a: PeriodicOrbit, b: PeriodicOrbit, v_a, v_b, v_prev, t
     """
     out = _events(prob, a, b, v_a, v_b, v_prev, t_a, t_b, tol, prev)
     missed = {e.type for e in out if not e.located}
-    if missed:  # (the corrector persisting: every sequence tried, at a held airspeed, either side of the bend)
-        chord, persist, prob.persist = (v_b - v_a) / np.linalg.norm(v_b - v_a), prob.persist, True
+    if missed:  # (the corrector persisting, every sequence tried, with the airspeed free: either side of the bend)
+        chord, saved = (v_b - v_a) / np.linalg.norm(v_b - v_a), (prob.persist, prob.pin)
+        prob.persist, prob.pin = True, False
         try:
             again = {e.type: e for e in _events(prob, a, b, v_a, v_b, None, chord, t_b, tol, None, missed) if e.located}
         finally:
-            prob.persist = persist
+            prob.persist, prob.pin = saved
         out = [again.pop(e.type) if not e.located and e.type in again else e for e in out]
     return out
 
