@@ -67,7 +67,7 @@ class Problem:
         self.seq = None  # (regions, durations) of the last orbit, or None: exact plant only
         self.fast = True  # evaluate on the segment flow (False: on the exact plant)
         self.pin = True  # hold the airspeed where the branch is steep in it (False: pseudo-arclength always)
-        self.persist = False  # where Newton fails on the sequence at hand, try the others too (else: give up)
+        self.persist = False  # Newton failing on the sequence at hand: try the others too, airspeed held if pin
         self.counts = {"segments": 0, "exact": 0}  # corrected points by route
         self._flows: dict = {}  # id(v) -> (v, samples) of the points corrected lately on the segment flow
         self._known: dict = {}  # regions -> durations of the sequences seen lately

@@ -279,7 +279,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
     rms_ref = dict(start.rms)
     d_old = None if prob.half else prob.half_way_difference(v)  # the start's: v is its packed state
     reason = f"max_points={max_points} reached"
-    # the sequence v was corrected on; the first failed step from v; whether this step's airspeed was freed
+    # the sequence v was corrected on; the first failed step from v; this step's airspeed freed; v's own retried
     seq_v, ds_failed, freed, own_again = prob.seq, None, False, False
     while len(orbits) <= max_points:
         try:
