@@ -827,3 +827,28 @@ def test_a_sharp_fold_beside_a_grazing_is_reported_in_the_step_where_its_multipl
 
     side = [nearest_one(o) for o in br.orbits[k - 1:k + 2]]
     assert side[0] * side[1] < 0 < side[1] * side[2]
+
+
+@pytest.mark.slow
+def test_a_turn_at_a_grazing_held_in_airspeed_is_passed_with_the_airspeed_free(rom4):
+    """Asymmetric gap (-0.999 .. +0.634 deg), seeds 0.42808 and 0.60604 U_f over 0.1 .. 1.05 U_f, the audit's
+    period-doubling branches switched: two period-doubled branches run, steep in airspeed (the corrector
+    holds it), into grazings where they turn back (near 0.452422 and 0.473214 U_f). Ahead at the held
+    airspeed there is no cycle, and both ended "step size fell below ds_min". The persisting retry (every
+    sequence tried) now takes the other parametrisation than the steps that failed: here the airspeed free.
+    Both branches pass their grazings; either side of each, on the exact plant, the cycles close up after one
+    period and their edge crossings per period differ by two."""
+    U_f = 24.199271955513  # (the audit's: these seeds and this range trace those branches)
+    hinge = FreeplayHinge(-0.01744029717804158, 0.011062511491800547)
+    found = trace_branches(rom4, hinge, [0.42808287119044885 * U_f, 0.6060379536960623 * U_f], 0.1 * U_f,
+                           1.05 * U_f, t_settle=20.0, switch=1)
+    assert not any("ds_min" in r for br in found.branches for r in br.end_reasons)
+    for U_g in (0.4524219, 0.4731903):
+        (br, graze), = [(br, b) for br in found.branches for b in br.bifurcations
+                        if b.type == "grazing" and abs(b.U / U_f - U_g) < 1e-6]
+        counts = []
+        for o in br.orbits[graze.index - 1:graze.index + 1]:
+            x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
+            assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
+            counts.append(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+        assert abs(counts[1] - counts[0]) == 2

@@ -67,7 +67,7 @@ class Problem:
         self.seq = None  # (regions, durations) of the last orbit, or None: exact plant only
         self.fast = True  # evaluate on the segment flow (False: on the exact plant)
         self.pin = True  # hold the airspeed where the branch is steep in it (False: pseudo-arclength always)
-        self.persist = False  # Newton failing on the sequence at hand: try the others too, airspeed held if pin
+        self.persist = False  # after every step failed: try every sequence, the airspeed held where it was free
         self.counts = {"segments": 0, "exact": 0}  # corrected points by route
         self._flows: dict = {}  # id(v) -> (v, samples) of the points corrected lately on the segment flow
         self._known: dict = {}  # regions -> durations of the sequences seen lately
@@ -300,16 +300,16 @@ class Problem:
     def _newton(self, v_pred, t_dir, v_base, s_target, tol, max_iter):
         """Newton from ``v_pred``; returns ``(v, x_end, Phi, iterations)``.
 
-        Where the branch is steep in airspeed (``|t_U| >= 0.2``), or where
-        the steps persist after every one failed (``persist``), the airspeed
+        Where the branch is steep in airspeed (``|t_U| >= 0.2``) the airspeed
         is held at the predicted value (local parametrisation: one plant per
-        point, no ``dF/dU``); elsewhere, near folds, the pseudo-arclength
+        point, no ``dF/dU``), and where the steps persist after every one
+        failed (``persist``) the other way round; elsewhere, near folds, the pseudo-arclength
         condition ``t . (v - v_base) = s_target`` closes the system, with
         ``dF/dU`` from the first iterate (chord). A step no shorter than the
         one before ends the run (ShootingError: the caller shortens the arclength step).
         """
         v = v_pred.copy()
-        pinned = self.pin and (abs(t_dir[-1]) >= _PIN_U or self.persist)
+        pinned = self.pin and (abs(t_dir[-1]) >= _PIN_U) != self.persist
         col, step, reads = None, np.inf, 0
         for it in range(1, max_iter + 1):
             try:

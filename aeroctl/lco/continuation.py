@@ -293,7 +293,7 @@ def _trace(prob, start, v, t, max_points, homes, ds, ds_min, ds_max, U_min, U_ma
                 # every step failed from the sequence locating the events left: again on v's own
                 prob.seq, ds, own_again = seq_v, ds_failed, True
             elif ds < ds_min and not prob.persist:  # every step failed with Newton on the sequence at hand
-                prob.persist, ds = True, ds_failed  # (a fold beside a grazing): once more, trying the others
+                prob.persist, ds = True, ds_failed  # (at a grazing): once more, every sequence, held <-> free
             elif ds < ds_min:
                 reason = _end_point(prob, orbits[-1]) or "step size fell below ds_min (corrector failed)"
                 break
