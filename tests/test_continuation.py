@@ -439,6 +439,18 @@ def _crossings(model, hinge, o, edge):
     return int(np.count_nonzero(side != np.roll(side, -1)))
 
 
+def _edge_crossings(model, hinge, o):
+    """Crossings of both gap edges per period, on the exact plant."""
+    return _crossings(model, hinge, o, hinge.delta_lo) + _crossings(model, hinge, o, hinge.delta_hi)
+
+
+def _closed_crossings(model, hinge, o):
+    """:func:`_edge_crossings` of an orbit that closes up after one period on the exact plant (asserted)."""
+    x1 = FreeplayPlant(model, o.U, hinge).transition(o.x0, o.period_s)[0]
+    assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
+    return _edge_crossings(model, hinge, o)
+
+
 def test_a_branch_whose_start_crossing_merges_goes_on_from_another_crossing_of_the_same_edge(rom4, U_f):
     """Preloaded gap (0.362 .. 2.410 deg), the period-doubled branch born at 0.4317 U_f, shot on the lower
     edge: near 0.3208 U_f a small excursion of beta below the lower edge shrinks to a turning point on it, and
@@ -593,9 +605,7 @@ def test_a_step_across_a_fold_at_a_grazing_goes_on_from_the_orbit_s_own_sequence
     counts = set()
     for o in br.orbits:
         if abs(o.U / U_f - 0.983) < 1e-3:
-            x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
-            assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
-            counts.add(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+            counts.add(_closed_crossings(rom4, hinge, o))
     assert {4, 6} <= counts
 
 
@@ -621,8 +631,7 @@ def test_a_fold_in_the_square_root_region_of_a_grazing_is_reported_once_beside_i
     br, graze = near[0]
     k = graze.index
     sides = br.orbits[k - 1], br.orbits[k]
-    assert sorted(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi)
-                  for o in sides) == [4, 6]
+    assert sorted(_edge_crossings(rom4, hinge, o) for o in sides) == [4, 6]
     det = [np.prod(shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section).map_multipliers
                    - 1.0).real for o in sides]
     assert det[0] * det[1] < 0
@@ -656,9 +665,7 @@ def test_a_branch_bent_back_at_a_grazing_goes_on_past_it_after_closing_in(rom4):
     for br in found.branches:
         for o in br.orbits:
             if abs(o.U / U_f - 0.184461) < 2e-5:
-                x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
-                assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
-                counts.add(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+                counts.add(_closed_crossings(rom4, hinge, o))
     assert {2, 4} <= counts
     # the branch up to U_f ends on a small cycle about the lower edge inside that stop: the neutral oscillation
     # of the plant with its flap spring (not of the free-flap plant, as "touches the stops" would say)
@@ -687,7 +694,7 @@ def test_a_step_held_in_airspeed_past_a_fold_is_taken_again_with_the_airspeed_fr
     (fold,) = [b for b in br.bifurcations if b.type == "fold" and abs(b.U / U_f - 0.96844) < 1e-4]
     near_one = []
     for o in br.orbits[fold.index - 1:fold.index + 1]:
-        assert _crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi) == 6
+        assert _edge_crossings(rom4, hinge, o) == 6
         mu = shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section).map_multipliers
         real = mu[np.abs(mu.imag) < 1e-9].real
         near_one.append(real[np.argmin(np.abs(real - 1.0))])
@@ -742,11 +749,7 @@ def test_a_fold_beside_a_grazing_is_passed_onto_the_cycles_beyond_the_grazing(ro
     (br, graze), = [(br, b) for br in found.branches for b in br.bifurcations
                     if b.type == "grazing" and abs(b.U / U_f - 0.461413) < 1e-6]
     assert any(b.type == "fold" and abs(b.U / U_f - 0.461413) < 1e-6 for b in br.bifurcations)
-    counts = []
-    for o in br.orbits[graze.index - 1:graze.index + 1]:
-        x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
-        assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
-        counts.append(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+    counts = [_closed_crossings(rom4, hinge, o) for o in br.orbits[graze.index - 1:graze.index + 1]]
     assert sorted(counts) == [14, 16]
     g = graze.orbit
     beta = FreeplayPlant(rom4, g.U, hinge).simulate(g.x0, g.period_s, g.period_s / 20000).x[2]
@@ -795,9 +798,7 @@ def test_a_pair_that_meets_outside_the_circle_and_crosses_it_at_a_grazing_is_a_l
     assert mu.size == 2 and np.all(np.abs(mu.imag) > 0.1)  # the two have met: a complex pair, still outside
     torus, graze = events["neimark-sacker"].orbit, events["grazing"].orbit
     assert [outside(reshot(torus, torus.U + d * U_f)) for d in (-5e-7, 5e-7)] == [2, 0]
-    assert [sum(_crossings(rom4, hinge, reshot(graze, graze.U + d * U_f), e) for e in (-hinge.delta_hi,
-                                                                                          hinge.delta_hi))
-            for d in (-2e-7, 2e-7)] == [10, 8]
+    assert [_edge_crossings(rom4, hinge, reshot(graze, graze.U + d * U_f)) for d in (-2e-7, 2e-7)] == [10, 8]
 
 
 @pytest.mark.slow
@@ -846,9 +847,5 @@ def test_a_turn_at_a_grazing_held_in_airspeed_is_passed_with_the_airspeed_free(r
     for U_g in (0.4524219, 0.4731903):
         (br, graze), = [(br, b) for br in found.branches for b in br.bifurcations
                         if b.type == "grazing" and abs(b.U / U_f - U_g) < 1e-6]
-        counts = []
-        for o in br.orbits[graze.index - 1:graze.index + 1]:
-            x1 = FreeplayPlant(rom4, o.U, hinge).transition(o.x0, o.period_s)[0]
-            assert np.abs(x1[:6] - o.x0[:6]).max() < 1e-8 * np.abs(o.x0[:6]).max()
-            counts.append(_crossings(rom4, hinge, o, hinge.delta_lo) + _crossings(rom4, hinge, o, hinge.delta_hi))
+        counts = [_closed_crossings(rom4, hinge, o) for o in br.orbits[graze.index - 1:graze.index + 1]]
         assert abs(counts[1] - counts[0]) == 2

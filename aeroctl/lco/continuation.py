@@ -165,9 +165,9 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     U_min, U_max : float
         Airspeed interval [m/s]; the branch stops when it leaves it.
     ds, ds_min, ds_max : float
-        Initial, smallest and largest arclength step in scaled variables [-]
-        (states over their peak on ``start``, period over its value, airspeed
-        over a quarter of ``start.U``).
+        Initial, smallest and largest arclength step in scaled variables [-] (states over their peak on
+        ``start``, period over its value, airspeed over a quarter of ``start.U``); where every step fails down
+        to ``ds_min``, once more on the point's own sequence, then trying every sequence, airspeed held <-> free.
     max_points : int
         Most points per direction.
     amplitude_max : float
