@@ -476,6 +476,34 @@ def test_a_branch_whose_start_crossing_merges_goes_on_from_another_crossing_of_t
     assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(len(key) - 10))
 
 
+
+@pytest.mark.slow
+def test_a_small_cycle_about_one_edge_goes_on_from_another_crossing_where_its_start_grazes(rom4, U_f):
+    """Preloaded gap (0.0146 .. 4.402 deg), seeds 12.4821 and 12.7478 m/s, period-doubling branches switched:
+    the period-doubled cycles about the lower edge are small (RMS of beta near 0.01-0.02 half-gaps), so every
+    turning point of theirs lies within 0.05 half-gaps of that edge, and no crossing counted as away from the
+    grazing where the start crossing merges with the next (near 0.3208 and 0.9841 U_f). No crossing took the
+    cycle over there, and three branches ended "branch turned back". A grazing turning point is now also
+    judged against the orbit's own widest turn from the edge: the cycle is shot again from its other
+    crossing, and each branch goes on through the grazing, the cycles either side closing up on the exact
+    plant with four and two crossings of the lower edge per period, no cycle visited twice, and every step's
+    change in the count of multipliers outside the circle one its events account for."""
+    hinge = FreeplayHinge(0.00025492298545056987, 0.07682383637928876)
+    found = trace_branches(rom4, hinge, [12.482087025805539, 12.747797551519733], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0, switch=1)
+    assert not any("turned back" in r for b in found.branches for r in b.end_reasons)
+    for U_g in (0.32082, 0.98415):
+        ((br, g),) = [(br, b) for br in found.branches for b in br.bifurcations
+                      if b.type == "grazing" and abs(b.U / U_f - U_g) < 1e-4]
+        either = br.orbits[g.index - 1:g.index + 1]
+        assert all(o.rms["beta"] < 0.05 * hinge.half_width for o in either)
+        assert sorted(_closed_crossings(rom4, hinge, o) for o in either) == [2, 4]
+    for br in found.branches:
+        key = np.array([[o.U / U_f, o.period_s, o.rms["beta"] / hinge.half_width] for o in br.orbits])
+        start = 3 if br.end_reasons[0].startswith("closed") else 0
+        assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(start, len(key) - 10))
+        assert not unexplained_steps(br)
+
 def test_a_step_onto_cycles_traced_is_seen_either_way():
     """Keys on a circle (a closed loop of cycles): a step that lands on its first arc, going the way it was
     traced, is round the loop (+1); against it, a retrace (-1); a step 5 % of its length off the arc, or
@@ -707,18 +735,21 @@ def test_an_end_point_is_reported_only_where_the_orbit_is_the_linear_plant_s_neu
     audit's period-doubling branches switched: a period-doubled branch stopped near 0.98410 U_f at a cycle
     that enters the stops by at most 2.4 % of the half gap, and that was reported as the end point where the
     orbit touches the stops only tangentially, the free-flap plant's neutral oscillation. It is not: that
-    plant's eigenvalue nearest i 2 pi f there is 0.55 + 38.9i 1/s, against 2 pi f = 38.2 1/s. Now the branch
-    is traced as before and not reported as ending there; and every end reported as an end point, here and
-    on the paper gap's low-frequency branch (0.26212 U_f), is the neutral oscillation of its linear plant
-    (free flap for the stops, flap spring for the stop the orbit stays in), to 1e-3 of 2 pi f."""
+    plant's eigenvalue nearest i 2 pi f there is 0.55 + 38.9i 1/s, against 2 pi f = 38.2 1/s. It is a grazing
+    where the start's crossing merges with the next; the branch ended there "branch turned back", and now
+    goes on through it, shot from its other crossing (a small cycle about the lower edge): no end there, and
+    cycles either side of it. Every end reported as an end point, on this run and on the paper gap's
+    low-frequency branch (0.26212 U_f), is the neutral oscillation of its linear plant (free flap for the
+    stops, flap spring for the stop the orbit stays in), to 1e-3 of 2 pi f."""
     U_f = 24.199271955513  # (the audit's: these seeds and this range trace that branch)
     hinge = FreeplayHinge(0.0006087435051920264, 0.08481270290953265)
     found = trace_branches(rom4, hinge, [0.6848935614258775 * U_f, 0.7350084539204471 * U_f], 0.1 * U_f,
                            1.05 * U_f, t_settle=20.0, switch=1)
     ends = [(br.orbits[0] if k == 0 else br.orbits[-1], r) for br in found.branches + [low]
             for k, r in enumerate(br.end_reasons)]
-    there = [r for o, r in ends if abs(o.U / U_f - 0.98410) < 1e-4]
-    assert there and not any(r.startswith("end point") for r in there)
+    assert not [r for o, r in ends if abs(o.U / U_f - 0.98410) < 1e-4]
+    assert any(br.U.min() < 0.9830 * U_f and br.U.max() > 0.9850 * U_f and
+               np.abs(br.U / U_f - 0.98410).min() < 1e-3 for br in found.branches)
     plants = {"touches the stops": rom4.with_(flap_stiffness=0.0), "from a stop": rom4}
     checked = 0
     for end, reason in ends:

@@ -148,7 +148,8 @@ def _one_period(prob, o: PeriodicOrbit):
 def _other_section(prob, orbits):
     """The last orbit of a trace that turned back, shot again from another crossing, where the turn is the
     orbit grazing its own section's edge next to its start: a turning point of beta on that edge (within
-    ``_END_NEAR``) adjacent to ``x0``, beyond which ``x0``'s crossing and the next merge and vanish. The same
+    ``_END_NEAR`` half-gaps, or of the widest turning point's distance from that edge where smaller: a small
+    orbit about the edge) adjacent to ``x0``, beyond which ``x0``'s crossing and the next merge and vanish. The same
     cycle is shot on its section from a crossing of that edge away from such turning points (the orbit goes
     on into that stop elsewhere), else on the other edge's section where the orbit crosses it; None where
     neither is crossed, or the turn is not there.
@@ -161,7 +162,9 @@ def _other_section(prob, orbits):
     edge, sgn = section_edge(plant, o.section)
     k = np.flatnonzero(np.sign(rate[1:]) != np.sign(rate[:-1]))  # a turning point between samples k and k+1
     t_turn = t[k]
-    grazes = np.minimum(np.abs(beta[k] - edge), np.abs(beta[k + 1] - edge)) < _END_NEAR * prob.hinge.half_width
+    near = np.minimum(np.abs(beta[k] - edge), np.abs(beta[k + 1] - edge))
+    # within _END_NEAR half-gaps, or of the orbit's widest turn from the edge for a small orbit about it
+    grazes = near < _END_NEAR * min(prob.hinge.half_width, near.max(initial=0.0))
     if not grazes.any():
         return None
 
