@@ -504,6 +504,34 @@ def test_a_small_cycle_about_one_edge_goes_on_from_another_crossing_where_its_st
         assert all(np.abs(key[j + 10:] - key[j]).max(axis=1).min() > 1e-5 for j in range(start, len(key) - 10))
         assert not unexplained_steps(br)
 
+
+@pytest.mark.slow
+def test_a_handover_just_short_of_a_fold_at_a_grazing_takes_shorter_first_steps(rom4, U_f):
+    """Preloaded gap (0.154 .. 1.569 deg), seeds 6.32756 and 10.80155 m/s: the branch of the 0.26 U_f cycle,
+    shot on the upper edge, runs up to 0.179382 U_f where its turning point beyond that edge shrinks onto it
+    (4 -> 2 edge crossings per period) and the branch folds within 1e-7 U_f of the grazing. Handed over to
+    the lower edge 2e-4 half-gaps short of it, the first step along the tangent overshot the fold, where
+    there is no cycle; only the way back converged, and the branch ended "branch turned back". Now a first
+    step that fails is tried shorter: the branch passes the fold and the grazing onto the 2-crossing cycles.
+    Either side of the located pair, on the exact plant, the cycles close up with 4 and 2 crossings and the
+    real multiplier nearest +1 lies on opposite sides of 1 (shot again from the orbit's state)."""
+    hinge = FreeplayHinge(0.0026928403791082202, 0.02738669921452727)
+    found = trace_branches(rom4, hinge, [6.327560419380259, 10.801554766786634], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0)
+    assert not any("turned back" in r for b in found.branches for r in b.end_reasons)
+    ((br, g),) = [(br, b) for br in found.branches for b in br.bifurcations
+                  if b.type == "grazing" and abs(b.U / U_f - 0.179382) < 1e-5]
+    assert any(b.type == "fold" and b.located and abs(b.U - g.U) < 1e-6 * U_f for b in br.bifurcations)
+    either = br.orbits[g.index - 1:g.index + 1]
+    assert sorted(_closed_crossings(rom4, hinge, o) for o in either) == [2, 4]
+    near_one = []
+    for o in either:
+        mu = shoot(FreeplayPlant(rom4, o.U, hinge), o.x0, o.period_s, section=o.section).map_multipliers
+        real = mu[np.abs(mu.imag) < 1e-9].real
+        near_one.append(real[np.argmin(np.abs(real - 1.0))])
+    assert (near_one[0] - 1.0) * (near_one[1] - 1.0) < 0
+    assert not unexplained_steps(br)
+
 def test_a_step_onto_cycles_traced_is_seen_either_way():
     """Keys on a circle (a closed loop of cycles): a step that lands on its first arc, going the way it was
     traced, is round the loop (+1); against it, a retrace (-1); a step 5 % of its length off the arc, or

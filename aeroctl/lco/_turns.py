@@ -37,6 +37,7 @@ _AWAY = 4.0  # ... once the branch has gone this many steps' lengths from the st
 _RECENT = 6  # the points whose steps set each measure's unit in a retrace test (:func:`_retraces`)
 _ON_TRACE = 0.02  # a step ending this close (over its length) to the points traced is back on their cycles
 _SKIP = 3  # ... beyond the latest this many steps (:func:`_revisits`)
+_SHORTER, _TRIES = 16.0, 4  # a first step from another section that fails is tried this much shorter, so often
 
 
 def _key(o: PeriodicOrbit) -> np.ndarray:
@@ -120,24 +121,38 @@ def _oriented(prob, Jv, direction):
 
 def _onward(prob, v, orbits, ds, tol):
     """The tangent at ``v`` (the last of ``orbits`` on another section) that goes on from ``orbits`` rather
-    than back over them: of the two ways, the one whose first step (``ds``, corrected) turns least from the
+    than back over them: of the two ways, the one whose first step (``ds``, or shorter where that fails:
+    :func:`_first_step`; corrected) turns least from the
     last step of ``orbits``, by what the orbits are (:func:`_key`). At such a grazing both sheets may lie on
     one side in airspeed, so the airspeed's way does not tell."""
     Jv, last = prob.jacobian_at(v), _key(orbits[-1]) - _key(orbits[-2])
     best, t_best = -np.inf, None
     for way in (1, -1):
         t = _oriented(prob, Jv, way)
-        try:
-            w, x_end, Phi, it = prob.correct(v + ds * t, t, v, ds, tol, 8)
-        except (ShootingError, np.linalg.LinAlgError):
+        corrected = _first_step(prob, v, t, ds, tol)
+        if corrected is None:
             continue
-        step = _key(prob.orbit(w, x_end, Phi, it)) - _key(orbits[-1])
+        step = _key(prob.orbit(*corrected)) - _key(orbits[-1])
         c = float(step @ last) / (np.linalg.norm(step) * np.linalg.norm(last))
         if c > best:
             best, t_best = c, t
     if t_best is None:
         raise ShootingError("no step from the orbit on the other section")
     return t_best
+
+
+def _first_step(prob, v, t, ds, tol):
+    """The point corrected one step ``ds`` along ``t`` from ``v`` (``(v, x_end, Phi, iterations)``), else one
+    step ``_SHORTER`` times shorter, and so on (``_TRIES`` steps in all); None where none converges. A fold of
+    cycles at the grazing just ahead (the branch turns there within a small fraction of ``ds``): the longer
+    steps overshoot it, where there are no cycles."""
+    for k in range(_TRIES):
+        h = ds / _SHORTER**k
+        try:
+            return prob.correct(v + h * t, t, v, h, tol, 8)
+        except (ShootingError, np.linalg.LinAlgError):
+            continue
+    return None
 
 
 def _one_period(prob, o: PeriodicOrbit):
