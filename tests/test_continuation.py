@@ -532,6 +532,24 @@ def test_a_handover_just_short_of_a_fold_at_a_grazing_takes_shorter_first_steps(
     assert (near_one[0] - 1.0) * (near_one[1] - 1.0) < 0
     assert not unexplained_steps(br)
 
+
+@pytest.mark.slow
+def test_a_direction_that_came_onto_the_other_one_s_cycles_unseen_is_cut_where_it_did(rom4, U_f):
+    """Asymmetric gap (-1.473 .. +1.036 deg), seeds 9.5148 and 13.7948 m/s: the branch of the 0.393 U_f cycle
+    (18 edge crossings per period) is a loop. Round a bend at grazings near 0.3985 U_f its first direction
+    took steps long enough that its chords pass off the cycles by up to a third of a step of the second
+    direction, which came back onto those cycles in short steps and went on along them for six points before
+    it landed within 2 % of a step of a chord. On the way it found the period doubling at 0.39813 U_f again
+    (reported once: the same orbit), and its step's change in the count of multipliers outside the circle
+    was left unexplained. The second direction is now cut before the step of its first event the first one
+    found too: the period doubling once, and every step's count one its events account for."""
+    hinge = FreeplayHinge(-0.025709043389949622, 0.01808953454773288)
+    found = trace_branches(rom4, hinge, [9.514849526702637, 13.794818129151553], 0.1 * U_f, 1.05 * U_f,
+                           t_settle=20.0)
+    (br,) = [br for br in found.branches if any(abs(b.U / U_f - 0.39813) < 1e-4 for b in br.bifurcations)]
+    assert len([b for b in br.bifurcations if b.type == "period-doubling" and abs(b.U / U_f - 0.39813) < 1e-4]) == 1
+    assert not unexplained_steps(br)
+
 def test_a_step_onto_cycles_traced_is_seen_either_way():
     """Keys on a circle (a closed loop of cycles): a step that lands on its first arc, going the way it was
     traced, is round the loop (+1); against it, a retrace (-1); a step 5 % of its length off the arc, or

@@ -343,3 +343,21 @@ def _neutral(A, o: PeriodicOrbit) -> bool:
 def _same(a: PeriodicOrbit, b: PeriodicOrbit, rtol: float = 1e-6) -> bool:
     """The same orbit (a +1 multiplier found from both sides of a fold)."""
     return abs(a.U - b.U) <= rtol * a.U and abs(a.period_s - b.period_s) <= rtol * a.period_s
+
+
+def _once(bif: list) -> list:
+    """The events of a branch, each once: one found from both sides of a change of section is kept where it was
+    found first (the same type, :func:`_same` orbit)."""
+    return [b for i, b in enumerate(bif) if not any(c.type == b.type and _same(c.orbit, b.orbit) for c in bif[:i])]
+
+
+def _cut_overlap(half, earlier: list) -> tuple:
+    """The second direction's trace ``half`` ``(orbits, events, iterations)``, which ended on cycles traced, cut
+    before the step of its first event that the first direction found too (in ``earlier``; the same type,
+    :func:`_same` orbit). It had come onto the first direction's cycles before :func:`_revisits` saw it (that
+    trace's chord, where it took long steps round a bend, passes off its cycles) and gone on along them."""
+    twice = [b.index for b in half[1] if any(c.type == b.type and _same(c.orbit, b.orbit) for c in earlier)]
+    if not twice:
+        return half
+    i = max(min(twice), 1)
+    return half[0][:i], [b for b in half[1] if b.index < i], half[2][:i]

@@ -43,15 +43,16 @@ from aeroctl.lco._corrector import _PIN_U, SYMMETRIC, Problem, _regions, means
 from aeroctl.lco._turns import (
     _AWAY,
     _bent_at_edge,
+    _cut_overlap,
     _home,
     _homes,
     _key,
+    _once,
     _onward,
     _oriented,
     _other_section,
     _retraces,
     _revisits,
-    _same,
     _sharpest_turn,
     _tidy_events,
     _touching,
@@ -203,8 +204,7 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
     if not set(directions) <= {-1, 1} or not directions:
         raise ValueError(f"directions must hold -1 and/or +1, got {directions!r}")
     prob, v0 = _problem(model, hinge, start)
-    Jv0 = prob.jacobian_at(v0)
-    homes = _homes(prob, start, v0)
+    Jv0, homes = prob.jacobian_at(v0), _homes(prob, start, v0)
     halves, reasons, counts = {}, {}, dict(prob.counts)
     options = (ds, ds_min, ds_max, U_min, U_max, amplitude_max * hinge.half_width, tol, locate)
     for direction in directions:
@@ -246,13 +246,13 @@ def continue_orbit(model: AeroelasticModel, hinge: FreeplayHinge, start: Periodi
                     half[2] + more[2][1:])
         half = kept if kept is not None and reason == TURNED else half  # (closing in led only to another turn)
         halves[direction], reasons[direction] = half, reason
+    if len(halves) == 2 and reasons[directions[1]] == LOOPED:  # (maybe onto the first direction's cycles)
+        halves[directions[1]] = _cut_overlap(halves[directions[1]], halves[directions[0]][1])
     lo, hi = (halves.get(d, ([start], [], [0])) for d in (-1, 1))
     n_lo = len(lo[0])
     orbits = lo[0][::-1] + hi[0][1:]
-    bif = [replace(b, index=n_lo - b.index) for b in lo[1][::-1]] + \
-          [replace(b, index=n_lo - 1 + b.index) for b in hi[1]]
-    bif = [b for i, b in enumerate(bif) if not any(  # one event found from both sides of a change of section
-        c.type == b.type and _same(c.orbit, b.orbit) for c in bif[:i])]
+    bif = _once([replace(b, index=n_lo - b.index) for b in lo[1][::-1]] +
+                [replace(b, index=n_lo - 1 + b.index) for b in hi[1]])
     its = np.array(lo[2][::-1] + hi[2][1:], dtype=int)
     return OrbitBranch(hinge=hinge, orbits=orbits, bifurcations=bif, iterations=its,
                        end_reasons=(reasons.get(-1, "start"), reasons.get(1, "start")), start_index=n_lo - 1,
