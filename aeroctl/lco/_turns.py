@@ -357,7 +357,7 @@ def _cut_overlap(half, earlier: list) -> tuple:
     :func:`_same` orbit). It had come onto the first direction's cycles before :func:`_revisits` saw it (that
     trace's chord, where it took long steps round a bend, passes off its cycles) and gone on along them."""
     twice = [b.index for b in half[1] if any(c.type == b.type and _same(c.orbit, b.orbit) for c in earlier)]
-    if not twice:
+    if not twice or min(twice) < 2:  # (none, or the start's own step: not an overlap)
         return half
-    i = max(min(twice), 1)
+    i = min(twice)
     return half[0][:i], [b for b in half[1] if b.index < i], half[2][:i]
