@@ -2,6 +2,7 @@
 agreement with time simulation, gap scaling, bad input."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from aeroctl.flutter import flutter_speed
 from aeroctl.freeplay import FreeplayHinge, FreeplayPlant, edge_initial_state
 from aeroctl.lco import analyze, sweep
 from aeroctl.lco._corrector import Problem
-from aeroctl.lco._turns import _retraces, _revisits
+from aeroctl.lco._turns import _cut_overlap, _retraces, _revisits
 from aeroctl.lco.branches import hysteresis_interval, trace_branches
 from aeroctl.lco.continuation import continue_orbit
 from aeroctl.lco.segments import SequenceError
@@ -549,6 +550,30 @@ def test_a_direction_that_came_onto_the_other_one_s_cycles_unseen_is_cut_where_i
     (br,) = [br for br in found.branches if any(abs(b.U / U_f - 0.39813) < 1e-4 for b in br.bifurcations)]
     assert len([b for b in br.bifurcations if b.type == "period-doubling" and abs(b.U / U_f - 0.39813) < 1e-4]) == 1
     assert not unexplained_steps(br)
+
+
+def test_a_second_trace_is_cut_only_before_an_event_the_first_one_found_beyond_its_first_step():
+    """The overlap cut on stand-in orbits (airspeed and period are what makes two orbits the same): a second
+    trace whose step 5 re-finds the first trace's period doubling keeps its points 0-4 and its earlier
+    events; one re-finding an event of another type, or at another orbit (1e-5 off in airspeed), is kept
+    whole; so is one whose own first step holds the shared event (both directions leave the start there)."""
+    def orbit(U):
+        return SimpleNamespace(U=U, period_s=0.5)
+
+    def event(kind, U, index):
+        return SimpleNamespace(type=kind, orbit=orbit(U), index=index)
+
+    first = [event("period-doubling", 10.0, 7), event("fold", 9.0, 12)]
+    points = [orbit(10.0 + 0.1 * k) for k in range(9)]
+    half = (points, [event("grazing", 10.2, 2), event("period-doubling", 10.0, 5), event("fold", 10.3, 6)],
+            list(range(9)))
+    orbits, events, its = _cut_overlap(half, first)
+    assert orbits == points[:5] and its == list(range(5))
+    assert [(e.type, e.index) for e in events] == [("grazing", 2)]
+    for other in ([event("neimark-sacker", 10.0, 7)], [event("period-doubling", 10.0001, 7)]):
+        assert _cut_overlap(half, other) is half
+    at_start = (points, [event("period-doubling", 10.0, 1)], list(range(9)))
+    assert _cut_overlap(at_start, first) is at_start
 
 def test_a_step_onto_cycles_traced_is_seen_either_way():
     """Keys on a circle (a closed loop of cycles): a step that lands on its first arc, going the way it was

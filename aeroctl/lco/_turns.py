@@ -122,9 +122,9 @@ def _oriented(prob, Jv, direction):
 def _onward(prob, v, orbits, ds, tol):
     """The tangent at ``v`` (the last of ``orbits`` on another section) that goes on from ``orbits`` rather
     than back over them: of the two ways, the one whose first step (``ds``, or shorter where that fails:
-    :func:`_first_step`; corrected) turns least from the
-    last step of ``orbits``, by what the orbits are (:func:`_key`). At such a grazing both sheets may lie on
-    one side in airspeed, so the airspeed's way does not tell."""
+    :func:`_first_step`; corrected) turns least from the last step of ``orbits``, by what the orbits are
+    (:func:`_key`). At such a grazing both sheets may lie on one side in airspeed, so the airspeed's way does
+    not tell."""
     Jv, last = prob.jacobian_at(v), _key(orbits[-1]) - _key(orbits[-2])
     best, t_best = -np.inf, None
     for way in (1, -1):
@@ -164,10 +164,10 @@ def _other_section(prob, orbits):
     """The last orbit of a trace that turned back, shot again from another crossing, where the turn is the
     orbit grazing its own section's edge next to its start: a turning point of beta on that edge (within
     ``_END_NEAR`` half-gaps, or of the widest turning point's distance from that edge where smaller: a small
-    orbit about the edge) adjacent to ``x0``, beyond which ``x0``'s crossing and the next merge and vanish. The same
-    cycle is shot on its section from a crossing of that edge away from such turning points (the orbit goes
-    on into that stop elsewhere), else on the other edge's section where the orbit crosses it; None where
-    neither is crossed, or the turn is not there.
+    orbit about the edge) adjacent to ``x0``, beyond which ``x0``'s crossing and the next merge and vanish.
+    The same cycle is shot on its section from a crossing of that edge away from such turning points (the
+    orbit goes on into that stop elsewhere), else on the other edge's section where the orbit crosses it;
+    None where neither is crossed, or the turn is not there.
     """
     o = orbits[-1]
     if len(orbits) < 2:
@@ -345,18 +345,23 @@ def _same(a: PeriodicOrbit, b: PeriodicOrbit, rtol: float = 1e-6) -> bool:
     return abs(a.U - b.U) <= rtol * a.U and abs(a.period_s - b.period_s) <= rtol * a.period_s
 
 
+def _found(b, events) -> bool:
+    """Whether the event ``b`` is among ``events``: the same type at the :func:`_same` orbit."""
+    return any(c.type == b.type and _same(c.orbit, b.orbit) for c in events)
+
+
 def _once(bif: list) -> list:
     """The events of a branch, each once: one found from both sides of a change of section is kept where it was
-    found first (the same type, :func:`_same` orbit)."""
-    return [b for i, b in enumerate(bif) if not any(c.type == b.type and _same(c.orbit, b.orbit) for c in bif[:i])]
+    found first."""
+    return [b for i, b in enumerate(bif) if not _found(b, bif[:i])]
 
 
 def _cut_overlap(half, earlier: list) -> tuple:
     """The second direction's trace ``half`` ``(orbits, events, iterations)``, which ended on cycles traced, cut
-    before the step of its first event that the first direction found too (in ``earlier``; the same type,
-    :func:`_same` orbit). It had come onto the first direction's cycles before :func:`_revisits` saw it (that
-    trace's chord, where it took long steps round a bend, passes off its cycles) and gone on along them."""
-    twice = [b.index for b in half[1] if any(c.type == b.type and _same(c.orbit, b.orbit) for c in earlier)]
+    before the step of its first event that the first direction found too (in ``earlier``, :func:`_found`). It
+    had come onto the first direction's cycles before :func:`_revisits` saw it (that trace's chord, where it
+    took long steps round a bend, passes off its cycles) and gone on along them."""
+    twice = [b.index for b in half[1] if _found(b, earlier)]
     if not twice or min(twice) < 2:  # (none, or the start's own step: not an overlap)
         return half
     i = min(twice)
